@@ -1,0 +1,183 @@
+#include "common/h5.hpp"
+
+#include <stdexcept>
+
+namespace gleb::h5 {
+
+namespace {
+void Check(herr_t r, const std::string& what) {
+  if (r < 0) throw std::runtime_error("HDF5: " + what);
+}
+hid_t CheckId(hid_t id, const std::string& what) {
+  if (id < 0) throw std::runtime_error("HDF5: " + what);
+  return id;
+}
+}  // namespace
+
+File File::Create(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  return File(CheckId(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                      "cannot create " + path));
+}
+File File::Open(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  return File(CheckId(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "cannot open " + path));
+}
+File::~File() { Close(); }
+void File::Flush() { Check(H5Fflush(id_, H5F_SCOPE_GLOBAL), "flush"); }
+void File::Close() {
+  if (id_ >= 0) H5Fclose(id_);
+  id_ = -1;
+}
+
+void MakeGroups(hid_t file, const std::string& path) {
+  size_t pos = 0;
+  while (pos != std::string::npos) {
+    pos = path.find('/', pos + 1);
+    const std::string p = path.substr(0, pos);
+    if (p.empty() || p == "/") continue;
+    if (H5Lexists(file, p.c_str(), H5P_DEFAULT) > 0) continue;
+    hid_t g = CheckId(H5Gcreate2(file, p.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                      "create group " + p);
+    H5Gclose(g);
+  }
+}
+
+bool Exists(hid_t file, const std::string& path) {
+  size_t pos = 0;
+  while (pos != std::string::npos) {
+    pos = path.find('/', pos + 1);
+    const std::string p = path.substr(0, pos);
+    if (p.empty() || p == "/") continue;
+    if (H5Lexists(file, p.c_str(), H5P_DEFAULT) <= 0) return false;
+  }
+  return true;
+}
+
+void WriteAttr(hid_t file, const std::string& object, const std::string& name,
+               const std::string& value) {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, value.empty() ? 1 : value.size());
+  H5Tset_strpad(t, H5T_STR_NULLTERM);
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t a = CheckId(H5Acreate_by_name(file, object.c_str(), name.c_str(), t, sp, H5P_DEFAULT,
+                                      H5P_DEFAULT, H5P_DEFAULT),
+                    "attribute " + object + ":" + name);
+  std::string v = value.empty() ? std::string(1, '\0') : value;
+  Check(H5Awrite(a, t, v.data()), "write attribute " + name);
+  H5Aclose(a);
+  H5Sclose(sp);
+  H5Tclose(t);
+}
+
+void WriteAttr(hid_t file, const std::string& object, const std::string& name, double value) {
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t a = CheckId(H5Acreate_by_name(file, object.c_str(), name.c_str(), H5T_NATIVE_DOUBLE, sp,
+                                      H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                    "attribute " + object + ":" + name);
+  Check(H5Awrite(a, H5T_NATIVE_DOUBLE, &value), "write attribute " + name);
+  H5Aclose(a);
+  H5Sclose(sp);
+}
+
+std::string ReadAttrString(hid_t file, const std::string& object, const std::string& name) {
+  hid_t a = CheckId(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                    "no attribute " + object + ":" + name);
+  hid_t t = H5Aget_type(a);
+  size_t n = H5Tget_size(t);
+  std::string s(n, '\0');
+  hid_t mt = H5Tcopy(H5T_C_S1);
+  H5Tset_size(mt, n);
+  Check(H5Aread(a, mt, s.data()), "read attribute " + name);
+  H5Tclose(mt);
+  H5Tclose(t);
+  H5Aclose(a);
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+
+double ReadAttrDouble(hid_t file, const std::string& object, const std::string& name) {
+  hid_t a = CheckId(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                    "no attribute " + object + ":" + name);
+  double v = 0;
+  Check(H5Aread(a, H5T_NATIVE_DOUBLE, &v), "read attribute " + name);
+  H5Aclose(a);
+  return v;
+}
+
+void WriteVector(hid_t file, const std::string& path, const std::vector<double>& v) {
+  hsize_t d = v.size();
+  hid_t sp = H5Screate_simple(1, &d, nullptr);
+  hid_t ds = CheckId(
+      H5Dcreate2(file, path.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      "create " + path);
+  if (!v.empty())
+    Check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
+          "write " + path);
+  H5Dclose(ds);
+  H5Sclose(sp);
+}
+
+Series::Series(hid_t file, const std::string& path, int width, const std::string& units)
+    : width_(width) {
+  const int rank = width > 0 ? 2 : 1;
+  hsize_t dims[2] = {0, static_cast<hsize_t>(width)};
+  hsize_t maxd[2] = {H5S_UNLIMITED, static_cast<hsize_t>(width)};
+  hsize_t chunk[2] = {static_cast<hsize_t>(width > 0 ? std::max(1, 4096 / width) : 1024),
+                      static_cast<hsize_t>(width)};
+  hid_t sp = H5Screate_simple(rank, dims, maxd);
+  hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(pl, rank, chunk);
+  ds_ = CheckId(H5Dcreate2(file, path.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, pl, H5P_DEFAULT),
+                "create " + path);
+  H5Pclose(pl);
+  H5Sclose(sp);
+  if (!units.empty()) WriteAttr(file, path, "units", units);
+}
+
+Series::Series(Series&& o) noexcept : ds_(o.ds_), width_(o.width_), rows_(o.rows_) { o.ds_ = -1; }
+
+Series::~Series() {
+  if (ds_ >= 0) H5Dclose(ds_);
+}
+
+void Series::Append(const double* row) {
+  const int rank = width_ > 0 ? 2 : 1;
+  hsize_t dims[2] = {static_cast<hsize_t>(rows_ + 1), static_cast<hsize_t>(width_)};
+  Check(H5Dset_extent(ds_, dims), "extend");
+  hid_t fs = H5Dget_space(ds_);
+  hsize_t start[2] = {static_cast<hsize_t>(rows_), 0};
+  hsize_t count[2] = {1, static_cast<hsize_t>(width_)};
+  H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
+  hid_t ms = H5Screate_simple(rank, count, nullptr);
+  if (width_ > 0 || rank == 1) {
+    hsize_t one = 1;
+    if (rank == 1) {
+      H5Sclose(ms);
+      ms = H5Screate_simple(1, &one, nullptr);
+    }
+  }
+  Check(H5Dwrite(ds_, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, row), "append");
+  H5Sclose(ms);
+  H5Sclose(fs);
+  ++rows_;
+}
+
+std::vector<double> Read(hid_t file, const std::string& path, std::vector<int64_t>* dims) {
+  hid_t ds = CheckId(H5Dopen2(file, path.c_str(), H5P_DEFAULT), "no dataset " + path);
+  hid_t sp = H5Dget_space(ds);
+  int rank = H5Sget_simple_extent_ndims(sp);
+  std::vector<hsize_t> d(rank > 0 ? rank : 1, 1);
+  H5Sget_simple_extent_dims(sp, d.data(), nullptr);
+  size_t n = 1;
+  for (int i = 0; i < rank; ++i) n *= d[i];
+  std::vector<double> v(n);
+  if (n)
+    Check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "read " + path);
+  if (dims) dims->assign(d.begin(), d.begin() + rank);
+  H5Sclose(sp);
+  H5Dclose(ds);
+  return v;
+}
+
+}  // namespace gleb::h5

@@ -1,0 +1,57 @@
+#pragma once
+/// Small RAII helpers over the HDF5 C API: files, groups, attributes, and appendable
+/// chunked datasets of doubles (1D or rows of fixed width). Errors throw std::runtime_error.
+#include <hdf5.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gleb::h5 {
+
+class File {
+ public:
+  static File Create(const std::string& path);  ///< truncates
+  static File Open(const std::string& path);    ///< read-only
+  File(File&& o) noexcept : id_(o.id_) { o.id_ = -1; }
+  File& operator=(File&&) = delete;
+  ~File();
+  hid_t id() const { return id_; }
+  void Flush();
+  void Close();
+
+ private:
+  explicit File(hid_t id) : id_(id) {}
+  hid_t id_ = -1;
+};
+
+/// Creates the group path (like mkdir -p).
+void MakeGroups(hid_t file, const std::string& path);
+void WriteAttr(hid_t file, const std::string& object, const std::string& name,
+               const std::string& value);
+void WriteAttr(hid_t file, const std::string& object, const std::string& name, double value);
+std::string ReadAttrString(hid_t file, const std::string& object, const std::string& name);
+double ReadAttrDouble(hid_t file, const std::string& object, const std::string& name);
+/// Writes a fixed 1D dataset.
+void WriteVector(hid_t file, const std::string& path, const std::vector<double>& v);
+
+/// An extendible dataset of rows of `width` doubles (width 0: 1D), chunked along rows.
+class Series {
+ public:
+  Series(hid_t file, const std::string& path, int width, const std::string& units);
+  Series(Series&& o) noexcept;
+  ~Series();
+  void Append(const double* row);
+  int64_t rows() const { return rows_; }
+
+ private:
+  hid_t ds_ = -1;
+  int width_;
+  int64_t rows_ = 0;
+};
+
+/// Reads a whole dataset of doubles; dims returned in `dims`.
+std::vector<double> Read(hid_t file, const std::string& path, std::vector<int64_t>* dims = nullptr);
+bool Exists(hid_t file, const std::string& path);
+
+}  // namespace gleb::h5

@@ -1,0 +1,40 @@
+#pragma once
+/// The thin main() every node shares: options, the bus, one clear error line.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <functional>
+#include <string>
+
+#include "common/bus.hpp"
+#include "common/scene.hpp"
+
+namespace gleb {
+
+inline constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608";
+
+/// Parses --scene/--url, loads the scene, builds the bus, runs `run`; returns the exit code.
+inline int NodeMain(const char* name, int argc, char** argv,
+                    const std::function<int(Bus*, const Scene&)>& run) {
+  CLI::App app{std::string(name) + ": a gleb node (see README.md)"};
+  std::string scene_path, url = kDefaultUrl;
+  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
+  app.add_option("--url", url, "LCM URL: udpm://...?ttl=0 or memq://");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    Scene s = LoadScene(scene_path);
+    Bus bus(url);
+    return run(&bus, s);
+  } catch (const SceneError& e) {
+    std::fprintf(stderr, "[%s] scene error: %s\n", name, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "[%s] error: %s\n", name, e.what());
+    return 1;
+  }
+}
+
+}  // namespace gleb

@@ -1,0 +1,361 @@
+#include "common/scene.hpp"
+
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+
+namespace gleb {
+
+std::string HashText(const std::string& text) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+namespace {
+
+std::string Fmt(double v) {
+  std::ostringstream o;
+  o.precision(10);
+  o << v;
+  return o.str();
+}
+
+/// Reads one TOML table, remembering which keys were used, so that unknown keys are errors.
+class Tab {
+ public:
+  Tab(const toml::table& t, std::string name, const std::string& file)
+      : t_(t), name_(std::move(name)), file_(file) {}
+
+  int Line(const toml::node* n) const {
+    return n ? static_cast<int>(n->source().begin.line) : static_cast<int>(t_.source().begin.line);
+  }
+  std::string Where(const std::string& key) const {
+    return file_ + ":" + std::to_string(Line(t_.get(key))) + ": key '" + Full(key) + "'";
+  }
+  std::string Full(const std::string& key) const { return name_.empty() ? key : name_ + "." + key; }
+  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
+    throw SceneError(Where(key) + " " + what);
+  }
+
+  bool Has(const std::string& key) {
+    allowed_.insert(key);
+    return t_.contains(key);
+  }
+
+  /// A real number in [lo, hi] (open bounds where lo_open/hi_open).
+  double Num(const std::string& key, std::optional<double> def, double lo, double hi,
+             const char* unit, bool lo_open = false) {
+    allowed_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (!n) {
+      if (def) return *def;
+      throw SceneError(file_ + ":" + std::to_string(Line(nullptr)) + ": table [" + name_ +
+                       "] is missing key '" + key + "' (" + unit + ", " + Range(lo, hi, lo_open) +
+                       ")");
+    }
+    std::optional<double> v = n->value<double>();
+    if (!v || !(n->is_floating_point() || n->is_integer()))
+      Fail(key, "must be a number (" + std::string(unit) + ")");
+    if (!std::isfinite(*v) || *v < lo || *v > hi || (lo_open && *v == lo))
+      Fail(key,
+           "= " + Fmt(*v) + " is out of range: allowed " + Range(lo, hi, lo_open) + " " + unit);
+    return *v;
+  }
+  int64_t Int(const std::string& key, std::optional<int64_t> def, int64_t lo, int64_t hi) {
+    allowed_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (!n) {
+      if (def) return *def;
+      throw SceneError(file_ + ":" + std::to_string(Line(nullptr)) + ": table [" + name_ +
+                       "] is missing key '" + key + "' (integer)");
+    }
+    if (!n->is_integer()) Fail(key, "must be an integer");
+    int64_t v = *n->value<int64_t>();
+    if (v < lo || v > hi)
+      Fail(key, "= " + std::to_string(v) + " is out of range: allowed " + std::to_string(lo) +
+                    " ... " + std::to_string(hi));
+    return v;
+  }
+  bool Bool(const std::string& key, bool def) {
+    allowed_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (!n) return def;
+    if (!n->is_boolean()) Fail(key, "must be true or false");
+    return *n->value<bool>();
+  }
+  std::string Str(const std::string& key, std::optional<std::string> def,
+                  const std::vector<std::string>& allowed) {
+    allowed_.insert(key);
+    const toml::node* n = t_.get(key);
+    std::string v;
+    if (!n) {
+      if (!def)
+        throw SceneError(file_ + ":" + std::to_string(Line(nullptr)) + ": table [" + name_ +
+                         "] is missing key '" + key + "'" + Allowed(allowed));
+      return *def;
+    }
+    if (!n->is_string()) Fail(key, "must be a string" + Allowed(allowed));
+    v = *n->value<std::string>();
+    if (!allowed.empty()) {
+      bool ok = false;
+      for (const auto& a : allowed) ok = ok || a == v;
+      if (!ok) Fail(key, "= \"" + v + "\" is not valid" + Allowed(allowed));
+    }
+    return v;
+  }
+  const toml::node* Node(const std::string& key) {
+    allowed_.insert(key);
+    return t_.get(key);
+  }
+  /// Unknown keys are errors (they are usually typos).
+  void Done() const {
+    for (const auto& [k, v] : t_) {
+      std::string key(k.str());
+      if (!allowed_.count(key)) {
+        std::string list;
+        for (const auto& a : allowed_) list += (list.empty() ? "" : ", ") + a;
+        throw SceneError(file_ + ":" + std::to_string(v.source().begin.line) + ": unknown key '" +
+                         Full(key) + "' (allowed here: " + list + ")");
+      }
+    }
+  }
+  const toml::table& table() const { return t_; }
+
+ private:
+  static std::string Range(double lo, double hi, bool lo_open) {
+    std::string s = (lo_open ? "> " : ">= ") + Fmt(lo);
+    if (hi < 1e300) s += " and <= " + Fmt(hi);
+    return s;
+  }
+  static std::string Allowed(const std::vector<std::string>& a) {
+    if (a.empty()) return "";
+    std::string s = " (allowed: ";
+    for (size_t i = 0; i < a.size(); ++i) s += (i ? ", \"" : "\"") + a[i] + "\"";
+    return s + ")";
+  }
+  const toml::table& t_;
+  std::string name_;
+  const std::string& file_;
+  std::set<std::string> allowed_;
+};
+
+constexpr double kInf = 1e308;
+
+const toml::table& SubTable(Tab& parent, const std::string& key, const std::string& file,
+                            bool required) {
+  static const toml::table empty;
+  const toml::node* n = parent.Node(key);
+  if (!n) {
+    if (required) throw SceneError(file + ": missing table [" + parent.Full(key) + "]");
+    return empty;
+  }
+  if (!n->is_table()) parent.Fail(key, "must be a table");
+  return *n->as_table();
+}
+
+LoadSpec ReadLoad(const toml::table& t, const std::string& name, const std::string& file,
+                  double beam_length) {
+  Tab r(t, name, file);
+  LoadSpec l;
+  l.type = r.Str("type", "point", {"point", "uniform"});
+  if (l.type == "point") l.x = r.Num("x", std::nullopt, 0.0, beam_length, "m");
+  l.offset = r.Num("offset", 0.0, -kInf, kInf, "N or N/m");
+  l.frequency = r.Num("frequency", 0.0, 0.0, kInf, "Hz");
+  l.phase = r.Num("phase", 0.0, -kInf, kInf, "rad");
+  if (const toml::node* e = r.Node("envelope")) {
+    const toml::array* a = e->as_array();
+    if (!a) r.Fail("envelope", "must be an array of [time, amplitude] pairs");
+    double last_t = -kInf;
+    for (const auto& p : *a) {
+      const toml::array* pa = p.as_array();
+      if (!pa || pa->size() != 2 || !(*pa)[0].value<double>() || !(*pa)[1].value<double>())
+        r.Fail("envelope", "must be an array of [time, amplitude] pairs of numbers");
+      double tt = *(*pa)[0].value<double>(), aa = *(*pa)[1].value<double>();
+      if (tt <= last_t) r.Fail("envelope", "times must increase strictly (at t = " + Fmt(tt) + ")");
+      last_t = tt;
+      l.envelope.emplace_back(tt, aa);
+    }
+  }
+  r.Done();
+  return l;
+}
+
+std::vector<LoadSpec> ReadLoads(Tab& parent, const std::string& key, const std::string& file,
+                                double beam_length) {
+  std::vector<LoadSpec> out;
+  const toml::node* n = parent.Node(key);
+  if (!n) return out;
+  const toml::array* a = n->as_array();
+  if (!a || !a->is_array_of_tables()) parent.Fail(key, "must be an array of tables [[...]]");
+  int i = 0;
+  for (const auto& e : *a)
+    out.push_back(ReadLoad(*e.as_table(), parent.Full(key) + "[" + std::to_string(i++) + "]", file,
+                           beam_length));
+  return out;
+}
+
+}  // namespace
+
+Scene ParseScene(const std::string& text, const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    throw SceneError(path + ":" + std::to_string(e.source().begin.line) +
+                     ": TOML syntax: " + std::string(e.description()));
+  }
+  Scene s;
+  s.path = path;
+  s.text = text;
+  s.hash = HashText(text);
+  Tab top(root, "", path);
+
+  {  // [run]
+    Tab r(SubTable(top, "run", path, true), "run", path);
+    s.name = r.Str("name", std::nullopt, {});
+    s.duration = r.Num("duration", std::nullopt, 0.0, 1e6, "s", true);
+    s.run_id = r.Str("run_id", s.name, {});
+    r.Done();
+    std::string id;
+    for (char c : s.run_id)
+      if (std::isalnum(static_cast<unsigned char>(c))) id += c;
+    if (id.empty() || id.size() > 20) id = s.hash.substr(0, 12);
+    s.run_id = id;
+  }
+  {  // [world]
+    Tab r(SubTable(top, "world", path, false), "world", path);
+    s.gravity = r.Num("gravity", 9.81, 0.0, 1e3, "m/s^2");
+    r.Done();
+  }
+  {  // [coupling]
+    Tab r(SubTable(top, "coupling", path, true), "coupling", path);
+    s.scheme = r.Str("scheme", "serial", {"serial", "parallel", "serial-compliant"});
+    s.window = r.Num("window", std::nullopt, 0.0, 1.0, "s", true);
+    s.timeout_ms = static_cast<int>(r.Int("timeout_ms", 500, 1, 600000));
+    s.max_tries = static_cast<int>(r.Int("max_tries", 8, 1, 1000));
+    r.Done();
+    double n = s.duration / s.window;
+    s.num_steps = static_cast<int64_t>(std::llround(n));
+    if (std::fabs(n - static_cast<double>(s.num_steps)) > 1e-6 * n || s.num_steps < 1)
+      throw SceneError(path + ": run.duration = " + Fmt(s.duration) +
+                       " s is not a whole number of coupling windows (coupling.window = " +
+                       Fmt(s.window) + " s)");
+  }
+  {  // [beam]
+    Tab r(SubTable(top, "beam", path, true), "beam", path);
+    BeamSpec& b = s.beam;
+    b.implementation = r.Str("implementation", "galerkin-newmark", {"galerkin-newmark"});
+    b.length = r.Num("length", std::nullopt, 0.0, 1e3, "m", true);
+    b.thickness = r.Num("thickness", std::nullopt, 0.0, b.length, "m", true);
+    b.depth = r.Num("depth", std::nullopt, 0.0, 1e3, "m", true);
+    b.elements = static_cast<int>(r.Int("elements", 50, 1, 100000));
+    b.density = r.Num("density", std::nullopt, 0.0, 1e6, "kg/m^3", true);
+    b.youngs_modulus = r.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
+    b.poisson_ratio = r.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
+    b.boundary = r.Str("boundary", "clamped-clamped", {"clamped-clamped"});
+    b.gravity = r.Bool("gravity", true);
+    b.initial_state = r.Str("initial_state", "straight", {"straight", "static"});
+    b.initial_loads = ReadLoads(r, "initial_loads", path, b.length);
+    b.loads = ReadLoads(r, "loads", path, b.length);
+    r.Done();
+    for (const auto& l : b.initial_loads)
+      if (!l.envelope.empty() || l.frequency != 0.0)
+        throw SceneError(path + ": beam.initial_loads are constant: give only 'offset'");
+  }
+  if (top.Has("dem")) {  // [dem]
+    s.has_dem = true;
+    Tab r(SubTable(top, "dem", path, true), "dem", path);
+    DemSpec& d = s.dem;
+    d.integrator = r.Str("integrator", "gear5", {"gear5", "velocity-verlet"});
+    d.dt = r.Num("dt", std::nullopt, 0.0, 1.0, "s", true);
+    d.max_overlap_fraction = r.Num("max_overlap_fraction", 0.1, 0.0, 1.0, "", true);
+    {
+      Tab c(SubTable(r, "contact", path, false), "dem.contact", path);
+      d.normal_law = c.Str("normal", "hertz2d", {"hertz2d"});
+      d.restitution = c.Num("restitution", 0.6, 0.0, 1.0, "", true);
+      d.allow_attraction = c.Bool("allow_attraction", false);
+      c.Done();
+    }
+    const toml::node* dn = r.Node("disks");
+    if (!dn || !dn->as_array() || !dn->as_array()->is_array_of_tables() || dn->as_array()->empty())
+      throw SceneError(path + ":" + std::to_string(r.Line(dn)) +
+                       ": [dem] needs at least one [[dem.disks]] entry");
+    int i = 0;
+    for (const auto& e : *dn->as_array()) {
+      Tab t(*e.as_table(), "dem.disks[" + std::to_string(i++) + "]", path);
+      DiskSpec k;
+      k.line = static_cast<int>(e.source().begin.line);
+      k.radius = t.Num("radius", std::nullopt, 0.0, 1e3, "m", true);
+      k.thickness = t.Num("thickness", s.beam.depth, 0.0, 1e3, "m", true);
+      k.density = t.Num("density", std::nullopt, 0.0, 1e6, "kg/m^3", true);
+      k.youngs_modulus = t.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
+      k.poisson_ratio = t.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
+      k.x = t.Num("x", std::nullopt, 0.0, s.beam.length, "m");
+      k.rest_on_beam = t.Bool("rest_on_beam", false);
+      if (k.rest_on_beam) {
+        if (t.Has("y")) t.Fail("y", "must not be given with rest_on_beam = true");
+      } else {
+        k.y = t.Num("y", std::nullopt, -kInf, kInf, "m");
+        const double bottom = s.beam.thickness / 2;  // straight beam's top fibre
+        const double overlap = bottom - (k.y - k.radius);
+        if (overlap > k.radius)
+          t.Fail("y", "= " + Fmt(k.y) + " puts the disk " + Fmt(overlap) +
+                          " m into the beam, more than its radius " + Fmt(k.radius) +
+                          " m (allowed: y > " + Fmt(bottom) + ")");
+      }
+      k.vx = t.Num("vx", 0.0, -kInf, kInf, "m/s");
+      k.vy = t.Num("vy", 0.0, -kInf, kInf, "m/s");
+      k.omega = t.Num("omega", 0.0, -kInf, kInf, "rad/s");
+      t.Done();
+      d.disks.push_back(k);
+    }
+    r.Done();
+    double n = s.window / d.dt;
+    s.substeps = static_cast<int>(std::llround(n));
+    if (std::fabs(n - s.substeps) > 1e-9 * n || s.substeps < 1)
+      throw SceneError(path + ": coupling.window = " + Fmt(s.window) +
+                       " s is not a whole number of DEM steps (dem.dt = " + Fmt(d.dt) +
+                       " s): make window = n * dt");
+    if (s.scheme == "serial-compliant" && s.substeps != 1)
+      throw SceneError(path +
+                       ": coupling.scheme = \"serial-compliant\" needs coupling.window = "
+                       "dem.dt (one DEM step per window); got " +
+                       std::to_string(s.substeps) + " substeps");
+  }
+  {  // [output]
+    Tab r(SubTable(top, "output", path, false), "output", path);
+    s.output = r.Bool("enabled", true);
+    s.output_file = r.Str("file", "out/" + s.name + ".h5", {});
+    s.output_interval = r.Num("interval", s.window, 0.0, kInf, "s", true);
+    s.confirm = r.Bool("confirm", true);
+    r.Done();
+    double n = s.output_interval / s.window;
+    s.record_every = std::llround(n);
+    if (std::fabs(n - static_cast<double>(s.record_every)) > 1e-6 * n || s.record_every < 1)
+      throw SceneError(path + ": output.interval = " + Fmt(s.output_interval) +
+                       " s is not a whole number of coupling windows (" + Fmt(s.window) + " s)");
+  }
+  top.Done();
+  return s;
+}
+
+Scene LoadScene(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw SceneError(path + ": cannot open scene file");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ParseScene(ss.str(), path);
+}
+
+}  // namespace gleb

@@ -1,0 +1,92 @@
+#pragma once
+/// A scene: one TOML file read by every node, validated whole before any node starts.
+/// Errors name the file, line, key, value and what is allowed (SceneError).
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace gleb {
+
+/// Bad user input in a scene file.
+class SceneError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LoadSpec {
+  std::string type = "point";                       ///< "point" | "uniform"
+  double x = 0.0;                                   ///< m (point)
+  double offset = 0.0;                              ///< N or N/m
+  std::vector<std::pair<double, double>> envelope;  ///< (t, amplitude), piecewise linear
+  double frequency = 0.0;                           ///< Hz; 0: no sine factor
+  double phase = 0.0;                               ///< rad
+};
+
+struct BeamSpec {
+  std::string implementation = "galerkin-newmark";
+  double length = 0.1, thickness = 2.5e-4, depth = 2.5e-4;
+  int elements = 50;
+  double density = 8575.0, youngs_modulus = 103e9, poisson_ratio = 0.34;
+  std::string boundary = "clamped-clamped";
+  bool gravity = true;                     ///< beam self-weight as a uniform load
+  std::string initial_state = "straight";  ///< "straight" | "static"
+  std::vector<LoadSpec> initial_loads;     ///< constant loads defining the "static" start
+  std::vector<LoadSpec> loads;             ///< applied loads, functions of time
+};
+
+struct DiskSpec {
+  double x = 0.0, y = 0.0;    ///< centre, m
+  bool rest_on_beam = false;  ///< place on the beam's initial surface in equilibrium
+  double radius = 0.0, thickness = 0.0, density = 0.0, youngs_modulus = 0.0, poisson_ratio = 0.0;
+  double vx = 0.0, vy = 0.0, omega = 0.0;
+  int line = 0;  ///< source line of the [[dem.disks]] entry, for messages
+};
+
+struct DemSpec {
+  std::string integrator = "gear5";  ///< "gear5" | "velocity-verlet"
+  double dt = 0.0;                   ///< s
+  std::string normal_law = "hertz2d";
+  double restitution = 0.6;
+  bool allow_attraction = false;
+  double max_overlap_fraction = 0.1;  ///< blow-up guard: overlap / radius
+  std::vector<DiskSpec> disks;
+};
+
+struct Scene {
+  std::string path, text, hash;
+  std::string name;
+  std::string run_id;  ///< [A-Za-z0-9]{1,20}
+  double duration = 0.0;
+  double gravity = 9.81;
+  // coupling
+  std::string scheme = "serial";  ///< "serial" | "parallel" | "serial-compliant"
+  double window = 0.0;
+  int substeps = 1;
+  int64_t num_steps = 0;
+  int timeout_ms = 500;
+  int max_tries = 8;
+  // output
+  bool output = true;
+  std::string output_file;
+  double output_interval = 0.0;
+  int64_t record_every = 1;
+  bool confirm = true;  ///< the coordinator waits for the logger at recorded steps
+  BeamSpec beam;
+  bool has_dem = false;
+  DemSpec dem;
+
+  bool needs_dem() const { return has_dem; }
+  bool needs_logger() const { return output; }
+  double time(int64_t step) const { return static_cast<double>(step) * window; }
+};
+
+/// Reads and validates a scene file; throws SceneError.
+Scene LoadScene(const std::string& path);
+/// Parses scene text (path is used in messages); throws SceneError.
+Scene ParseScene(const std::string& text, const std::string& path);
+/// FNV-1a 64-bit hash, hex.
+std::string HashText(const std::string& text);
+
+}  // namespace gleb

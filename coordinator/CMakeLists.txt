@@ -1,0 +1,6 @@
+add_library(gleb_coordinator coordinator.cpp)
+gleb_target_defaults(gleb_coordinator)
+target_link_libraries(gleb_coordinator PUBLIC gleb_common)
+add_executable(coordinator main.cpp)
+gleb_target_defaults(coordinator)
+target_link_libraries(coordinator PRIVATE gleb_coordinator CLI11::CLI11)

@@ -1,0 +1,244 @@
+#include "coordinator/coordinator.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <gleb/beam_state_t.hpp>
+#include <gleb/contact_load_t.hpp>
+#include <gleb/node_status_t.hpp>
+#include <gleb/run_header_t.hpp>
+#include <gleb/step_cmd_t.hpp>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+#include "common/node_util.hpp"
+
+namespace gleb {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+const char* kNode = "coordinator";
+
+/// Header fields of the messages the coordinator reads; decoded from the front of the bytes
+/// would be cheaper, but LCM has no partial decode: the full decode is ~1 us here.
+class Coordinator {
+ public:
+  Coordinator(Bus* bus, const Scene& s, const CoordinatorOptions& o)
+      : bus_(bus), s_(s), opt_(o), drops_(kNode) {
+    inbox_ = bus->Subscribe({Ch(kStatus), Ch(kContactLoad), Ch(kBeamState)});
+    nodes_.insert("fem_node");
+    if (s.needs_dem()) nodes_.insert("dem_node");
+    if (s.needs_logger()) nodes_.insert("logger_node");
+  }
+
+  int Run() {
+    try {
+      Init();
+      const auto t0 = Clock::now();
+      auto last_progress = t0;
+      for (int64_t k = 0; k < s_.num_steps; ++k) {
+        Step(k);
+        const auto now = Clock::now();
+        if (opt_.progress &&
+            (now - last_progress > std::chrono::seconds(1) || k + 1 == s_.num_steps)) {
+          last_progress = now;
+          const double el = std::chrono::duration<double>(now - t0).count();
+          const double rate = (k + 1) / el;
+          std::fprintf(stderr,
+                       "[coordinator] t = %.4f / %.4f s  step %lld / %lld  %.0f steps/s  ETA %.0f "
+                       "s\n",
+                       s_.time(k + 1), s_.duration, static_cast<long long>(k + 1),
+                       static_cast<long long>(s_.num_steps), rate, (s_.num_steps - k - 1) / rate);
+        }
+      }
+      const double el = std::chrono::duration<double>(Clock::now() - t0).count();
+      Stop(true, "run complete");
+      std::fprintf(stderr,
+                   "[coordinator] done: %lld steps in %.3f s wall, %.1f us per coupling step, "
+                   "%lld re-sent STEPs, %lld dropped messages\n",
+                   static_cast<long long>(s_.num_steps), el, 1e6 * el / s_.num_steps,
+                   static_cast<long long>(resends_), static_cast<long long>(drops_.count()));
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "[coordinator] error: %s\n", e.what());
+      Stop(false, e.what());
+      return 1;
+    }
+  }
+
+ private:
+  std::string Ch(const char* n) const { return Channel(s_.run_id, n); }
+
+  void PublishHeader() {
+    run_header_t h;
+    h.run_id = s_.run_id;
+    h.scene_path = s_.path;
+    h.scene_hash = s_.hash;
+    h.scene_text = s_.text;
+    h.version = kVersion;
+    h.window = s_.window;
+    h.num_steps = s_.num_steps;
+    h.substeps = s_.substeps;
+    bus_->Publish(Ch(kHeader), h);
+  }
+
+  void Init() {
+    std::set<std::string> ready;
+    const auto deadline = Clock::now() + std::chrono::duration<double>(opt_.init_timeout_s);
+    auto next = Clock::now();
+    while (ready.size() < nodes_.size()) {
+      if (Clock::now() > deadline) {
+        std::string missing;
+        for (const auto& n : nodes_)
+          if (!ready.count(n)) missing += (missing.empty() ? "" : ", ") + n;
+        throw std::runtime_error("not ready after " + std::to_string(opt_.init_timeout_s) +
+                                 " s: " + missing + " (started? same scene and run id?)");
+      }
+      if (Clock::now() >= next) {
+        PublishHeader();
+        next = Clock::now() + std::chrono::milliseconds(100);
+      }
+      auto m = inbox_->Pop(std::chrono::milliseconds(20));
+      if (!m || m->channel != Ch(kStatus)) continue;
+      node_status_t st;
+      if (!ReadStatus(*m, &st)) continue;
+      if (st.state == node_status_t::READY) {
+        if (st.scene_hash != s_.hash)
+          throw std::runtime_error(st.node + " loaded another scene (" + st.scene_hash + ")");
+        ready.insert(st.node);
+      }
+    }
+    Log(kNode, "all nodes ready: " + std::to_string(nodes_.size()) + " (" + s_.scheme +
+                   " coupling, window " + std::to_string(s_.window) + " s, " +
+                   std::to_string(s_.num_steps) + " steps)");
+  }
+
+  bool ReadStatus(const BusMessage& m, node_status_t* st) {
+    if (!Decode(m, st)) {
+      drops_.Drop(m.channel, "malformed");
+      return false;
+    }
+    if (st->run_id != s_.run_id) {
+      drops_.Drop(m.channel, "run id '" + st->run_id + "' is not this run's");
+      return false;
+    }
+    if (st->state == node_status_t::ERROR)
+      throw std::runtime_error(st->node + " failed at step " + std::to_string(st->step) + ": " +
+                               st->text);
+    return true;
+  }
+
+  void SendStep(int64_t k, int attempt, bool record) {
+    step_cmd_t c;
+    c.step = k;
+    c.run_id = s_.run_id;
+    c.action = step_cmd_t::ACTION_STEP;
+    c.attempt = attempt;
+    c.record = record ? 1 : 0;
+    c.ok = 1;
+    bus_->Publish(Ch(kStep), c);
+  }
+
+  void Step(int64_t k) {
+    const bool record = IsRecordStep(s_, k + 1);
+    const bool need_log = record && s_.needs_logger() && s_.confirm;
+    bool have_dem = !s_.needs_dem(), have_fem = false, have_log = !need_log;
+    const auto timeout = std::chrono::milliseconds(s_.timeout_ms);
+    for (int attempt = 0; attempt < s_.max_tries; ++attempt) {
+      if (attempt > 0) ++resends_;
+      SendStep(k, attempt, record);
+      const auto deadline = Clock::now() + timeout;
+      while (!(have_dem && have_fem && have_log)) {
+        const auto now = Clock::now();
+        if (now >= deadline) break;
+        auto m = inbox_->Pop(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now) +
+                             std::chrono::milliseconds(1));
+        if (!m) break;
+        if (m->channel == Ch(kContactLoad)) {
+          contact_load_t l;
+          if (!Decode(*m, &l)) {
+            drops_.Drop(m->channel, "malformed");
+          } else if (l.run_id != s_.run_id) {
+            drops_.Drop(m->channel, "run id '" + l.run_id + "' is not this run's");
+          } else if (l.step == k) {
+            have_dem = true;
+          }
+        } else if (m->channel == Ch(kBeamState)) {
+          beam_state_t b;
+          if (!Decode(*m, &b)) {
+            drops_.Drop(m->channel, "malformed");
+          } else if (b.run_id != s_.run_id) {
+            drops_.Drop(m->channel, "run id '" + b.run_id + "' is not this run's");
+          } else if (b.step == k + 1) {
+            have_fem = true;
+          }
+        } else if (m->channel == Ch(kStatus)) {
+          node_status_t st;
+          if (!ReadStatus(*m, &st)) continue;
+          if (st.state == node_status_t::CONFIRM && st.step == k + 1) have_log = true;
+          if (st.state == node_status_t::DONE)
+            throw std::runtime_error(st.node + " ended early at step " + std::to_string(st.step) +
+                                     ": " + st.text);
+        }
+      }
+      if (have_dem && have_fem && have_log) return;
+    }
+    std::string who;
+    if (!have_fem) who += "fem_node";
+    if (!have_dem) who += std::string(who.empty() ? "" : ", ") + "dem_node";
+    if (!have_log) who += std::string(who.empty() ? "" : ", ") + "logger_node";
+    throw std::runtime_error(who + " did not report step " + std::to_string(k) +
+                             " (t = " + std::to_string(s_.time(k)) + " s) after " +
+                             std::to_string(s_.max_tries) + " tries of " +
+                             std::to_string(s_.timeout_ms) + " ms");
+  }
+
+  void Stop(bool ok, const std::string& reason) {
+    step_cmd_t c;
+    c.step = -1;
+    c.run_id = s_.run_id;
+    c.action = step_cmd_t::ACTION_STOP;
+    c.attempt = 0;
+    c.record = 0;
+    c.ok = ok ? 1 : 0;
+    c.reason = reason;
+    std::set<std::string> done;
+    const auto deadline = Clock::now() + std::chrono::milliseconds(s_.timeout_ms) * s_.max_tries;
+    while (done.size() < nodes_.size() && Clock::now() < deadline) {
+      bus_->Publish(Ch(kStep), c);
+      const auto until = Clock::now() + std::chrono::milliseconds(std::min(s_.timeout_ms, 200));
+      while (Clock::now() < until && done.size() < nodes_.size()) {
+        auto m = inbox_->Pop(std::chrono::milliseconds(20));
+        if (!m || m->channel != Ch(kStatus)) continue;
+        node_status_t st;
+        if (!Decode(*m, &st) || st.run_id != s_.run_id) continue;
+        if (st.state == node_status_t::DONE || st.state == node_status_t::ERROR) {
+          done.insert(st.node);
+          if (st.state == node_status_t::DONE && !st.text.empty() && ok)
+            Log(kNode, st.node + ": " + st.text);
+        }
+      }
+      ++c.attempt;
+    }
+    for (const auto& n : nodes_)
+      if (!done.count(n)) Log(kNode, "no DONE from " + n + " after STOP");
+  }
+
+  Bus* bus_;
+  const Scene& s_;
+  CoordinatorOptions opt_;
+  DropCounter drops_;
+  std::shared_ptr<Inbox> inbox_;
+  std::set<std::string> nodes_;
+  int64_t resends_ = 0;
+};
+
+}  // namespace
+
+int RunCoordinator(Bus* bus, const Scene& scene, const CoordinatorOptions& opt) {
+  Coordinator c(bus, scene, opt);
+  return c.Run();
+}
+
+}  // namespace gleb

@@ -1,0 +1,24 @@
+#pragma once
+/// coordinator: the lockstep clock. Channels (GLEB_<run>_...):
+///   out: HEADER (until every node is ready), STEP (STEP / STOP)
+///   in:  STATUS (READY, CONFIRM, ERROR, DONE), CONTACT_LOAD, BEAM_STATE (as step results)
+/// Step s+1 starts only when every node the scene needs has reported step s: dem_node with
+/// CONTACT_LOAD s, fem_node with BEAM_STATE s+1, logger_node with CONFIRM s+1 on recorded
+/// steps (unless output.confirm = false). On a timeout the STEP is re-sent; nodes re-send
+/// cached results. After coupling.max_tries the run stops with one error naming node and step.
+#include <string>
+
+#include "common/bus.hpp"
+#include "common/scene.hpp"
+
+namespace gleb {
+
+struct CoordinatorOptions {
+  bool progress = true;          ///< progress lines on stderr (simulated time, steps/s, ETA)
+  double init_timeout_s = 30.0;  ///< for all nodes to become ready
+};
+
+/// Returns the exit code: 0 success, 1 a node failed or did not answer.
+int RunCoordinator(Bus* bus, const Scene& scene, const CoordinatorOptions& opt);
+
+}  // namespace gleb

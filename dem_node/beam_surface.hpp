@@ -1,0 +1,50 @@
+#pragma once
+/// The beam as the DEM sees it: its top fibre, from nodal kinematics and Hermite shape
+/// functions (SPEC §2: "the deformed centreline offset by half the beam thickness along its
+/// normal"). The DEM knows no beam internals beyond beam_model_t.
+#include <Eigen/Dense>
+#include <vector>
+
+namespace gleb::dem {
+
+struct BeamGeometry {
+  std::vector<double> x;  ///< node positions, m
+  double half_thickness = 0;
+  Eigen::MatrixXd compliance;  ///< full DOFs, empty for explicit FEM implementations
+  double velocity_factor = 0;
+  int num_nodes() const { return static_cast<int>(x.size()); }
+};
+
+/// Nodal kinematics, full DOF order [w0, th0, w1, th1, ...].
+struct BeamKinematics {
+  Eigen::VectorXd u;  ///< displacements and rotations
+  Eigen::VectorXd v;  ///< their rates
+};
+
+/// The point of the centreline closest to a disk centre, and what follows from it.
+struct SurfacePoint {
+  int element = -1;
+  double s = 0;                ///< local coordinate in the element, m
+  double N[4] = {0, 0, 0, 0};  ///< Hermite shape functions at s
+  double cx = 0, cy = 0;       ///< centreline point
+  double nx = 0, ny = 1;       ///< unit normal towards the disk centre
+  double dist = 0;             ///< |centre - centreline point|
+  double w_dot = 0;            ///< transverse velocity of the centreline at s
+};
+
+/// Hermite cubics on [0, l] and their first and second derivatives.
+void Hermite(double s, double l, double N[4], double dN[4], double ddN[4]);
+
+/// The centreline point at abscissa x (x within the beam), with the normal of the deformed
+/// centreline there.
+void PointAt(const BeamGeometry& g, const BeamKinematics& k, double x, SurfacePoint* out);
+
+/// Finds the closest centreline point to (px, py) over the elements within reach of
+/// [px - reach, px + reach]. The surface is C1, so the point (and the load it gives) moves
+/// continuously when a disk rolls across a node: a contact is counted once, in the element
+/// holding the closest point (ties go to the lower element; both give the same nodal load).
+/// Returns false if no element is in reach.
+bool ClosestPoint(const BeamGeometry& g, const BeamKinematics& k, double px, double py,
+                  double reach, SurfacePoint* out);
+
+}  // namespace gleb::dem

@@ -1,0 +1,313 @@
+#include "dem_node/node.hpp"
+
+#include <gleb/beam_model_t.hpp>
+#include <gleb/beam_state_t.hpp>
+#include <gleb/contact_load_t.hpp>
+#include <gleb/dem_state_t.hpp>
+#include <gleb/node_status_t.hpp>
+#include <gleb/run_header_t.hpp>
+#include <gleb/step_cmd_t.hpp>
+#include <map>
+#include <memory>
+#include <optional>
+
+#include "common/node_util.hpp"
+#include "dem_node/dem.hpp"
+
+namespace gleb::dem {
+
+namespace {
+
+const char* kNode = "dem_node";
+
+BeamKinematics Kin(const beam_state_t& b, bool pred) {
+  BeamKinematics k;
+  const int n = b.num_nodes;
+  k.u.resize(2 * n);
+  k.v.resize(2 * n);
+  for (int i = 0; i < n; ++i) {
+    k.u[2 * i] = pred ? b.w_free[i] : b.w[i];
+    k.u[2 * i + 1] = pred ? b.theta_free[i] : b.theta[i];
+    k.v[2 * i] = pred ? b.w_dot_free[i] : b.w_dot[i];
+    k.v[2 * i + 1] = pred ? b.theta_dot_free[i] : b.theta_dot[i];
+  }
+  return k;
+}
+
+class DemNode {
+ public:
+  DemNode(Bus* bus, const Scene& s) : bus_(bus), s_(s), drops_(kNode) {
+    inbox_ = bus->Subscribe({Ch(kHeader), Ch(kStep), Ch(kBeamModel), Ch(kBeamState)});
+  }
+
+  int Run() {
+    const auto hb = HeartbeatTimeout(s_);
+    auto last_coord = std::chrono::steady_clock::now();
+    for (;;) {
+      auto m = inbox_->Pop(std::chrono::milliseconds(100));
+      if (!m) {
+        if (std::chrono::steady_clock::now() - last_coord > hb) {
+          Log(kNode, "no message from the coordinator for " + std::to_string(hb.count() / 1000.0) +
+                         " s: it has vanished; exiting");
+          return 3;
+        }
+        continue;
+      }
+      try {
+        if (m->channel == Ch(kHeader)) {
+          last_coord = std::chrono::steady_clock::now();
+          OnHeader(*m);
+        } else if (m->channel == Ch(kStep)) {
+          last_coord = std::chrono::steady_clock::now();
+          step_cmd_t c;
+          if (!Decode(*m, &c)) {
+            drops_.Drop(m->channel, "malformed");
+            continue;
+          }
+          if (c.run_id != s_.run_id) {
+            drops_.Drop(m->channel, "run id '" + c.run_id + "' is not this run's");
+            continue;
+          }
+          if (c.action == step_cmd_t::ACTION_STOP) {
+            Status(node_status_t::DONE, done_step_, "stopped by the coordinator");
+            return c.ok ? 0 : 1;
+          }
+          OnStep(c);
+        } else if (m->channel == Ch(kBeamModel)) {
+          OnModel(*m);
+        } else if (m->channel == Ch(kBeamState)) {
+          OnBeamState(*m);
+        }
+      } catch (const std::exception& e) {
+        Log(kNode, std::string("error: ") + e.what());
+        for (int i = 0; i < 3; ++i) Status(node_status_t::ERROR, done_step_, e.what());
+        return 1;
+      }
+    }
+  }
+
+ private:
+  std::string Ch(const char* n) const { return Channel(s_.run_id, n); }
+
+  void Status(int8_t state, int64_t step, const std::string& text) {
+    node_status_t st;
+    st.run_id = s_.run_id;
+    st.node = kNode;
+    st.step = step;
+    st.state = state;
+    st.scene_hash = s_.hash;
+    st.text = text;
+    st.dropped = drops_.count();
+    bus_->Publish(Ch(kStatus), st);
+  }
+
+  void OnHeader(const BusMessage& m) {
+    run_header_t h;
+    if (!Decode(m, &h)) return drops_.Drop(m.channel, "malformed");
+    if (h.run_id != s_.run_id) return drops_.Drop(m.channel, "run id '" + h.run_id + "'");
+    if (h.scene_hash != s_.hash)
+      throw std::runtime_error("the coordinator runs scene " + h.scene_hash + " (" + h.scene_path +
+                               "), this node loaded " + s_.hash);
+    if (started_) return;
+    // Until the run starts, every header re-sends what the others need from this node.
+    if (dem_) PublishInitial();
+    if (Ready()) Status(node_status_t::READY, -1, "");
+  }
+
+  bool Ready() const {
+    if (!dem_) return false;
+    if (s_.scheme == "serial-compliant") {
+      if (beam_.count(0) && beam_.at(0).num_pred > 0 && !dem_->has_compliance())
+        throw std::runtime_error(
+            "coupling.scheme = \"serial-compliant\" needs a FEM "
+            "implementation with a step compliance; '" +
+            implementation_ + "' has none");
+      return beam_.count(0) && beam_.at(0).num_pred == beam_.at(0).num_nodes &&
+             dem_->has_compliance();
+    }
+    return beam_.count(0) > 0;
+  }
+
+  void OnModel(const BusMessage& m) {
+    if (dem_ && dem_->has_compliance()) return;
+    beam_model_t bm;
+    if (!Decode(m, &bm)) return drops_.Drop(m.channel, "malformed");
+    if (bm.run_id != s_.run_id) return drops_.Drop(m.channel, "run id '" + bm.run_id + "'");
+    if (bm.num_nodes < 2 || static_cast<int>(bm.x.size()) != bm.num_nodes ||
+        (bm.num_dof != 0 && bm.num_dof != 2 * bm.num_nodes) ||
+        static_cast<int>(bm.compliance.size()) != bm.num_dof)
+      return drops_.Drop(m.channel, "inconsistent array sizes");
+    Eigen::MatrixXd G;
+    if (bm.num_dof > 0) {
+      G.resize(bm.num_dof, bm.num_dof);
+      for (int i = 0; i < bm.num_dof; ++i)
+        for (int j = 0; j < bm.num_dof; ++j) G(i, j) = bm.compliance[i][j];
+    }
+    implementation_ = bm.implementation;
+    if (dem_) {
+      if (G.size() > 0) dem_->SetCompliance(std::move(G), bm.velocity_factor);
+      return;
+    }
+    BeamGeometry g;
+    g.x = bm.x;
+    g.half_thickness = bm.half_thickness;
+    g.velocity_factor = bm.velocity_factor;
+    g.compliance = std::move(G);
+    num_nodes_ = bm.num_nodes;
+    dem_ = std::make_unique<DemSystem>(s_, std::move(g));
+    if (beam_.count(0)) PublishInitial();
+  }
+
+  void OnBeamState(const BusMessage& m) {
+    beam_state_t b;
+    if (!Decode(m, &b)) return drops_.Drop(m.channel, "malformed");
+    if (b.run_id != s_.run_id) return drops_.Drop(m.channel, "run id '" + b.run_id + "'");
+    if (b.num_nodes != num_nodes_ && num_nodes_ != 0)
+      return drops_.Drop(m.channel, "inconsistent array sizes");
+    if (b.num_pred != 0 && b.num_pred != b.num_nodes)
+      return drops_.Drop(m.channel, "inconsistent prediction size");
+    if (b.step < done_step_ + 1) return;  // a re-send of a state already used: harmless
+    if (b.step > done_step_ + 2) return drops_.Drop(m.channel, "step from the future");
+    beam_[b.step] = std::move(b);
+    if (dem_ && !initial_load_sent_ && beam_.count(0)) PublishInitial();
+    TryStep();
+  }
+
+  void PublishInitial() {
+    if (!beam_.count(0)) return;
+    if (!placed_) {
+      dem_->PlaceInitial(Kin(beam_.at(0), false));
+      placed_ = true;
+      last_state_ = MakeState(0);
+    }
+    contact_load_t l = MakeLoad(-1, dem_->CurrentLoad(Kin(beam_.at(0), false)), 0);
+    bus_->Publish(Ch(kContactLoad), l);
+    initial_load_sent_ = true;
+    bus_->Publish(Ch(kDemState), *last_state_);
+  }
+
+  contact_load_t MakeLoad(int64_t step, const Eigen::VectorXd& f, int contacts) {
+    contact_load_t l;
+    l.step = step;
+    l.run_id = s_.run_id;
+    l.num_nodes = num_nodes_;
+    l.force.resize(num_nodes_);
+    l.moment.resize(num_nodes_);
+    for (int i = 0; i < num_nodes_; ++i) {
+      l.force[i] = f[2 * i];
+      l.moment[i] = f[2 * i + 1];
+    }
+    l.num_beam_contacts = contacts;
+    return l;
+  }
+
+  std::shared_ptr<dem_state_t> MakeState(int64_t k) {
+    auto d = std::make_shared<dem_state_t>();
+    d->step = k;
+    d->run_id = s_.run_id;
+    const int n = dem_->num_disks();
+    d->num_disks = n;
+    const Eigen::VectorXd& X = dem_->x();
+    const Eigen::VectorXd V = dem_->velocity();
+    for (int i = 0; i < n; ++i) {
+      d->x.push_back(X[3 * i]);
+      d->y.push_back(X[3 * i + 1]);
+      d->phi.push_back(X[3 * i + 2]);
+      d->vx.push_back(V[3 * i]);
+      d->vy.push_back(V[3 * i + 1]);
+      d->omega.push_back(V[3 * i + 2]);
+    }
+    d->max_overlap = max_overlap_;
+    d->num_beam_contacts = contacts_;
+    for (const auto& e : pending_events_) {
+      d->event_time.push_back(e.time);
+      d->event_kind.push_back(static_cast<int8_t>(e.kind));
+      d->event_disk.push_back(e.disk);
+    }
+    d->num_events = static_cast<int32_t>(pending_events_.size());
+    pending_events_.clear();
+    return d;
+  }
+
+  void OnStep(const step_cmd_t& c) {
+    started_ = true;
+    if (c.step <= done_step_) {  // already done: re-send the cached result, no recompute
+      if (c.step == done_step_ && last_load_) {
+        bus_->Publish(Ch(kContactLoad), *last_load_);
+        if (last_state_ && last_state_->step == c.step + 1)
+          bus_->Publish(Ch(kDemState), *last_state_);
+      }
+      return;
+    }
+    if (c.step != done_step_ + 1) {
+      throw std::runtime_error("coordinator asked for step " + std::to_string(c.step) +
+                               " but this node is at step " + std::to_string(done_step_ + 1));
+    }
+    want_ = c.step;
+    want_record_ = c.record != 0;
+    TryStep();
+  }
+
+  void TryStep() {
+    if (!want_ || *want_ != done_step_ + 1 || !dem_ || !placed_) return;
+    const int64_t s = *want_;
+    auto it = beam_.find(s);
+    if (it == beam_.end()) return;  // waits for BEAM_STATE s (the FEM re-sends on request)
+    BeamWindow bw;
+    bw.compliant = s_.scheme == "serial-compliant";
+    bw.start = Kin(it->second, false);
+    if (bw.compliant) {
+      if (it->second.num_pred != it->second.num_nodes)
+        throw std::runtime_error("BEAM_STATE " + std::to_string(s) + " has no free prediction");
+      bw.free_end = Kin(it->second, true);
+    }
+    WindowResult r = dem_->Window(s_.time(s), bw);
+    contacts_ = r.beam_contacts;
+    max_overlap_ = r.max_overlap;
+    for (auto& e : dem_->TakeEvents()) {
+      if (e.kind == 1 && !first_liftoff_) {
+        first_liftoff_ = e.time;
+        Log(kNode, "disk " + std::to_string(e.disk) +
+                       " first lifts off the beam at t = " + std::to_string(e.time) + " s");
+      }
+      pending_events_.push_back(e);
+    }
+    last_load_ = std::make_shared<contact_load_t>(MakeLoad(s, r.load, r.beam_contacts));
+    done_step_ = s;
+    want_.reset();
+    beam_.erase(beam_.begin(), beam_.upper_bound(s));
+    bus_->Publish(Ch(kContactLoad), *last_load_);
+    if (want_record_ || IsRecordStep(s_, s + 1)) {
+      last_state_ = MakeState(s + 1);
+      bus_->Publish(Ch(kDemState), *last_state_);
+    }
+  }
+
+  Bus* bus_;
+  const Scene& s_;
+  DropCounter drops_;
+  std::shared_ptr<Inbox> inbox_;
+  std::unique_ptr<DemSystem> dem_;
+  int num_nodes_ = 0;
+  std::string implementation_;
+  std::map<int64_t, beam_state_t> beam_;
+  bool placed_ = false, initial_load_sent_ = false, started_ = false;
+  int64_t done_step_ = -1;
+  std::optional<int64_t> want_;
+  bool want_record_ = false;
+  std::shared_ptr<contact_load_t> last_load_;
+  std::shared_ptr<dem_state_t> last_state_;
+  std::vector<ContactEvent> pending_events_;
+  std::optional<double> first_liftoff_;
+  int contacts_ = 0;
+  double max_overlap_ = 0;
+};
+
+}  // namespace
+
+int RunDemNode(Bus* bus, const Scene& scene) {
+  DemNode n(bus, scene);
+  return n.Run();
+}
+
+}  // namespace gleb::dem

@@ -1,0 +1,5 @@
+# The in-process launcher is the one program (besides tests) that links several nodes.
+add_executable(gleb_inprocess inprocess.cpp)
+gleb_target_defaults(gleb_inprocess)
+target_link_libraries(gleb_inprocess PRIVATE gleb_coordinator gleb_dem_node gleb_fem_node
+                      gleb_logger CLI11::CLI11)

@@ -1,0 +1,273 @@
+#include "logger_node/logger.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <gleb/beam_state_t.hpp>
+#include <gleb/dem_state_t.hpp>
+#include <gleb/node_status_t.hpp>
+#include <gleb/run_header_t.hpp>
+#include <gleb/step_cmd_t.hpp>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+
+#include "common/h5.hpp"
+#include "common/node_util.hpp"
+
+namespace gleb::logger {
+
+namespace {
+
+const char* kNode = "logger_node";
+using Clock = std::chrono::steady_clock;
+
+class LoggerNode {
+ public:
+  LoggerNode(Bus* bus, const Scene& s) : bus_(bus), s_(s), drops_(kNode) {
+    inbox_ = bus->Subscribe({Ch(kHeader), Ch(kStep), Ch(kBeamState), Ch(kDemState)});
+  }
+
+  int Run() {
+    const auto hb = HeartbeatTimeout(s_);
+    auto last_coord = Clock::now();
+    try {
+      Open();
+      for (;;) {
+        auto m = inbox_->Pop(std::chrono::milliseconds(100));
+        if (Clock::now() - last_flush_ > std::chrono::milliseconds(500)) Flush();
+        if (!m) {
+          if (Clock::now() - last_coord > hb) {
+            Log(kNode, "no message from the coordinator: it has vanished; closing the file");
+            Finish(false);
+            return 3;
+          }
+          continue;
+        }
+        if (m->channel == Ch(kHeader)) {
+          last_coord = Clock::now();
+          if (wrote_.count(0)) Status(node_status_t::READY, -1, "");
+        } else if (m->channel == Ch(kStep)) {
+          last_coord = Clock::now();
+          step_cmd_t c;
+          if (!Decode(*m, &c)) {
+            drops_.Drop(m->channel, "malformed");
+            continue;
+          }
+          if (c.run_id != s_.run_id) {
+            drops_.Drop(m->channel, "run id '" + c.run_id + "' is not this run's");
+            continue;
+          }
+          if (c.action == step_cmd_t::ACTION_STOP) {
+            Finish(c.ok != 0);
+            Status(node_status_t::DONE, last_k_, summary_);
+            return c.ok ? 0 : 1;
+          }
+        } else if (m->channel == Ch(kBeamState)) {
+          auto b = std::make_shared<beam_state_t>();
+          if (!Decode(*m, b.get())) {
+            drops_.Drop(m->channel, "malformed");
+            continue;
+          }
+          if (b->run_id != s_.run_id) {
+            drops_.Drop(m->channel, "run id '" + b->run_id + "' is not this run's");
+            continue;
+          }
+          if (b->num_nodes != s_.beam.elements + 1 ||
+              static_cast<int>(b->w.size()) != b->num_nodes) {
+            drops_.Drop(m->channel, "inconsistent array sizes");
+            continue;
+          }
+          if (!IsRecordStep(s_, b->step)) continue;
+          if (wrote_.count(b->step)) {  // a re-send: confirm again (the CONFIRM may be lost)
+            Status(node_status_t::CONFIRM, b->step, "");
+            continue;
+          }
+          beam_[b->step] = b;
+          TryWrite(b->step);
+        } else if (m->channel == Ch(kDemState)) {
+          auto d = std::make_shared<dem_state_t>();
+          if (!Decode(*m, d.get())) {
+            drops_.Drop(m->channel, "malformed");
+            continue;
+          }
+          if (d->run_id != s_.run_id) {
+            drops_.Drop(m->channel, "run id '" + d->run_id + "' is not this run's");
+            continue;
+          }
+          if (d->num_disks != static_cast<int>(s_.dem.disks.size()) ||
+              static_cast<int>(d->x.size()) != d->num_disks) {
+            drops_.Drop(m->channel, "inconsistent array sizes");
+            continue;
+          }
+          if (wrote_.count(d->step)) {
+            Status(node_status_t::CONFIRM, d->step, "");
+            continue;
+          }
+          dem_[d->step] = d;
+          TryWrite(d->step);
+        }
+      }
+    } catch (const std::exception& e) {
+      Log(kNode, std::string("error: ") + e.what());
+      for (int i = 0; i < 3; ++i) Status(node_status_t::ERROR, last_k_, e.what());
+      return 1;
+    }
+  }
+
+ private:
+  std::string Ch(const char* n) const { return Channel(s_.run_id, n); }
+
+  void Status(int8_t state, int64_t step, const std::string& text) {
+    node_status_t st;
+    st.run_id = s_.run_id;
+    st.node = kNode;
+    st.step = step;
+    st.state = state;
+    st.scene_hash = s_.hash;
+    st.text = text;
+    st.dropped = drops_.count();
+    bus_->Publish(Ch(kStatus), st);
+  }
+
+  void Open() {
+    std::filesystem::path p(s_.output_file);
+    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+    file_.emplace(h5::File::Create(s_.output_file));
+    const hid_t f = file_->id();
+    h5::WriteAttr(f, "/", "run_id", s_.run_id);
+    h5::WriteAttr(f, "/", "scene_text", s_.text);
+    h5::WriteAttr(f, "/", "scene_path", s_.path);
+    h5::WriteAttr(f, "/", "scene_hash", s_.hash);
+    h5::WriteAttr(f, "/", "version", std::string(kVersion));
+    h5::WriteAttr(f, "/", "coupling_scheme", s_.scheme);
+    h5::WriteAttr(f, "/", "window", s_.window);
+    h5::WriteAttr(f, "/", "output_interval", s_.output_interval);
+    h5::WriteAttr(f, "/", "complete", 0.0);
+    h5::MakeGroups(f, "/beam");
+    std::vector<double> x;
+    for (int i = 0; i <= s_.beam.elements; ++i) x.push_back(s_.beam.length * i / s_.beam.elements);
+    h5::WriteVector(f, "/beam/x", x);
+    h5::WriteAttr(f, "/beam/x", "units", std::string("m"));
+    const int nn = s_.beam.elements + 1;
+    series_.emplace("/beam/time", h5::Series(f, "/beam/time", 0, "s"));
+    series_.emplace("/beam/step", h5::Series(f, "/beam/step", 0, "coupling step index"));
+    series_.emplace("/beam/w", h5::Series(f, "/beam/w", nn, "m"));
+    series_.emplace("/beam/theta", h5::Series(f, "/beam/theta", nn, "rad"));
+    series_.emplace("/beam/w_dot", h5::Series(f, "/beam/w_dot", nn, "m/s"));
+    series_.emplace("/beam/theta_dot", h5::Series(f, "/beam/theta_dot", nn, "rad/s"));
+    if (s_.needs_dem()) {
+      h5::MakeGroups(f, "/dem");
+      const int nd = static_cast<int>(s_.dem.disks.size());
+      std::vector<double> r;
+      for (const auto& d : s_.dem.disks) r.push_back(d.radius);
+      h5::WriteVector(f, "/dem/radius", r);
+      h5::WriteAttr(f, "/dem/radius", "units", std::string("m"));
+      for (const char* n : {"x", "y", "phi", "vx", "vy", "omega"}) {
+        const std::string p = std::string("/dem/") + n;
+        const char* u = n[0] == 'p' ? "rad" : n[0] == 'o' ? "rad/s" : n[0] == 'v' ? "m/s" : "m";
+        series_.emplace(p, h5::Series(f, p, nd, u));
+      }
+      series_.emplace("/dem/time", h5::Series(f, "/dem/time", 0, "s"));
+      series_.emplace("/dem/num_beam_contacts", h5::Series(f, "/dem/num_beam_contacts", 0, ""));
+      series_.emplace("/dem/max_overlap", h5::Series(f, "/dem/max_overlap", 0, "m"));
+      h5::MakeGroups(f, "/events");
+      series_.emplace("/events/time", h5::Series(f, "/events/time", 0, "s"));
+      series_.emplace("/events/kind", h5::Series(f, "/events/kind", 0, "1 lift-off, 2 touch-down"));
+      series_.emplace("/events/disk", h5::Series(f, "/events/disk", 0, "disk index"));
+    }
+    Flush();
+  }
+
+  void Append(const std::string& name, const std::vector<double>& row) {
+    series_.at(name).Append(row.data());
+  }
+  void Append(const std::string& name, double v) { series_.at(name).Append(&v); }
+
+  void TryWrite(int64_t k) {
+    auto bi = beam_.find(k);
+    if (bi == beam_.end()) return;
+    auto di = dem_.find(k);
+    if (s_.needs_dem() && di == dem_.end()) return;
+    const beam_state_t& b = *bi->second;
+    Append("/beam/time", s_.time(k));
+    Append("/beam/step", static_cast<double>(k));
+    Append("/beam/w", b.w);
+    Append("/beam/theta", b.theta);
+    Append("/beam/w_dot", b.w_dot);
+    Append("/beam/theta_dot", b.theta_dot);
+    if (s_.needs_dem()) {
+      const dem_state_t& d = *di->second;
+      Append("/dem/time", s_.time(k));
+      Append("/dem/x", d.x);
+      Append("/dem/y", d.y);
+      Append("/dem/phi", d.phi);
+      Append("/dem/vx", d.vx);
+      Append("/dem/vy", d.vy);
+      Append("/dem/omega", d.omega);
+      Append("/dem/num_beam_contacts", static_cast<double>(d.num_beam_contacts));
+      Append("/dem/max_overlap", d.max_overlap);
+      for (int e = 0; e < d.num_events; ++e) {
+        Append("/events/time", d.event_time[e]);
+        Append("/events/kind", static_cast<double>(d.event_kind[e]));
+        Append("/events/disk", static_cast<double>(d.event_disk[e]));
+        if (d.event_kind[e] == 1 && !first_liftoff_) first_liftoff_ = d.event_time[e];
+      }
+      dem_.erase(dem_.begin(), dem_.upper_bound(k));
+    }
+    beam_.erase(beam_.begin(), beam_.upper_bound(k));
+    wrote_.insert(k);
+    last_k_ = std::max(last_k_, k);
+    Status(k == 0 ? node_status_t::READY : node_status_t::CONFIRM, k == 0 ? -1 : k, "");
+    if (k == 0) Status(node_status_t::CONFIRM, 0, "");
+  }
+
+  void Flush() {
+    if (file_) file_->Flush();
+    last_flush_ = Clock::now();
+  }
+
+  void Finish(bool ok) {
+    if (!file_) return;
+    const hid_t f = file_->id();
+    std::vector<double> gaps;
+    for (int64_t k = 0; k <= std::min(last_k_, s_.num_steps); ++k)
+      if (IsRecordStep(s_, k) && !wrote_.count(k)) gaps.push_back(static_cast<double>(k));
+    h5::MakeGroups(f, "/gaps");
+    h5::WriteVector(f, "/gaps/step", gaps);
+    h5::WriteAttr(f, "/gaps/step", "meaning",
+                  std::string("recorded-state indices that never arrived (lost messages)"));
+    h5::WriteAttr(f, "/", "first_liftoff_time", first_liftoff_ ? *first_liftoff_ : -1.0);
+    H5Adelete(f, "complete");
+    h5::WriteAttr(f, "/", "complete", ok && gaps.empty() ? 1.0 : 0.0);
+    h5::WriteAttr(f, "/", "messages_dropped", static_cast<double>(drops_.count()));
+    summary_ = "wrote " + std::to_string(wrote_.size()) + " states to " + s_.output_file + ", " +
+               std::to_string(gaps.size()) + " gaps";
+    series_.clear();
+    file_->Close();
+    file_.reset();
+  }
+
+  Bus* bus_;
+  const Scene& s_;
+  DropCounter drops_;
+  std::shared_ptr<Inbox> inbox_;
+  std::optional<h5::File> file_;
+  std::map<std::string, h5::Series> series_;
+  std::map<int64_t, std::shared_ptr<beam_state_t>> beam_;
+  std::map<int64_t, std::shared_ptr<dem_state_t>> dem_;
+  std::set<int64_t> wrote_;
+  int64_t last_k_ = -1;
+  std::optional<double> first_liftoff_;
+  std::string summary_;
+  Clock::time_point last_flush_ = Clock::now();
+};
+
+}  // namespace
+
+int RunLoggerNode(Bus* bus, const Scene& scene) {
+  LoggerNode n(bus, scene);
+  return n.Run();
+}
+
+}  // namespace gleb::logger

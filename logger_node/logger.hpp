@@ -1,0 +1,15 @@
+#pragma once
+/// logger_node: records a run to HDF5 (layout in docs/hdf5_layout.md). Channels:
+///   in:  HEADER, STEP (STOP), BEAM_STATE, DEM_STATE
+///   out: STATUS (READY once t = 0 is written; CONFIRM k for every recorded state k; DONE)
+/// With output.confirm = true the coordinator waits for CONFIRM, so nothing is lost; otherwise
+/// missing states are listed in /gaps. Rows are flushed at least every 0.5 s, so a killed run
+/// leaves a readable file up to the last flush.
+#include "common/bus.hpp"
+#include "common/scene.hpp"
+
+namespace gleb::logger {
+
+int RunLoggerNode(Bus* bus, const Scene& scene);
+
+}  // namespace gleb::logger

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Installs gleb's Debian packages (idempotent). Needs root or sudo.
+set -euo pipefail
+PKGS=(build-essential cmake pkg-config liblcm-dev liblcm-bin libeigen3-dev libfftw3-dev
+      libhdf5-dev libglib2.0-dev libtomlplusplus-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
+      iproute2 util-linux procps python3-numpy python3-h5py python3-matplotlib)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#PKGS[@]} packages present"
+  exit 0
+fi
+SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
+echo "setup: installing ${missing[*]}"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

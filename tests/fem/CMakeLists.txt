@@ -1,0 +1,3 @@
+gleb_add_test(NAME fem_beam_test SOURCES beam_test.cpp LIBS gleb_fem LABELS verification)
+gleb_add_test(NAME fem_integrator_test SOURCES integrator_test.cpp LIBS gleb_fem
+              LABELS verification)
