@@ -19,6 +19,8 @@ inline int NodeMain(const char* name, int argc, char** argv,
   std::string scene_path, url = kDefaultUrl;
   app.add_option("--scene", scene_path, "scene file (TOML)")->required();
   app.add_option("--url", url, "LCM URL: udpm://...?ttl=0 or memq://");
+  bool check = false;
+  app.add_flag("--check", check, "validate the scene, print the nodes it needs, and exit");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -26,6 +28,13 @@ inline int NodeMain(const char* name, int argc, char** argv,
   }
   try {
     Scene s = LoadScene(scene_path);
+    if (check) {
+      std::printf("scene %s: ok, run id %s, %lld steps\nnodes: fem_node%s%s\noutput: %s\n",
+                  s.path.c_str(), s.run_id.c_str(), static_cast<long long>(s.num_steps),
+                  s.needs_dem() ? " dem_node" : "", s.needs_logger() ? " logger_node" : "",
+                  s.needs_logger() ? s.output_file.c_str() : "");
+      return 0;
+    }
     Bus bus(url);
     return run(&bus, s);
   } catch (const SceneError& e) {

@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# Runs a scene as separate processes on LCM: coordinator, fem_node and, as the scene needs
+# them, dem_node and logger_node. By default inside a private network namespace (udpm with
+# ttl=0 on its loopback only). Returns non-zero if any node fails, naming it.
+#
+#   launch/run_scene.sh [options] SCENE.toml
+#     --inprocess       all nodes as threads on one memq:// bus (gleb_inprocess)
+#     --no-netns        use the current network namespace (still udpm ttl=0)
+#     --record FILE     also record the whole bus with lcm-logger (lossy by design: the HDF5
+#                       written by logger_node is the complete record)
+#     --build DIR       build directory with the binaries (default: build)
+#     --url URL         LCM URL (default udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608)
+#     --quiet           no progress lines
+set -uo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+build="$here/build"; inprocess=0; netns=1; record=""; quiet=0
+url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
+args=("$@")
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --inprocess) inprocess=1 ;;
+    --no-netns) netns=0 ;;
+    --record) record="$2"; shift ;;
+    --build) build="$2"; shift ;;
+    --url) url="$2"; shift ;;
+    --quiet) quiet=1 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    -*) echo "run_scene: unknown option $1" >&2; exit 2 ;;
+    *) scene="$1" ;;
+  esac
+  shift
+done
+[ -n "${scene:-}" ] || { echo "run_scene: give a scene file" >&2; exit 2; }
+case "$build" in /*) ;; *) build="$PWD/$build" ;; esac
+for b in coordinator fem_node dem_node logger_node gleb_inprocess gleb_summary; do
+  [ -x "$build/$b/$b" ] || [ -x "$build/launch/$b" ] || [ -x "$build/tools/$b" ] || {
+    echo "run_scene: $b not built in $build (cmake --build $build)" >&2; exit 2; }
+done
+bin() { for d in "$build/$1" "$build/launch" "$build/tools"; do [ -x "$d/$1" ] && { echo "$d/$1"; return; }; done; }
+
+# Validate the whole scene before any node starts.
+check=$("$(bin coordinator)" --scene "$scene" --check) || exit 2
+nodes=$(echo "$check" | sed -n 's/^nodes: //p')
+output=$(echo "$check" | sed -n 's/^output: //p')
+
+summary() {
+  if [ -n "$output" ] && [ -f "$output" ]; then "$(bin gleb_summary)" "$output"; fi
+}
+
+if [ $inprocess -eq 1 ]; then
+  q=(); [ $quiet -eq 1 ] && q=(--quiet)
+  "$(bin gleb_inprocess)" "${q[@]}" "$scene"; rc=$?
+  [ $rc -eq 0 ] && summary
+  exit $rc
+fi
+
+# Re-run inside a private network namespace: loopback up, multicast routed to it.
+if [ $netns -eq 1 ] && [ -z "${GLEB_IN_NETNS:-}" ]; then
+  if [ "$(id -u)" -eq 0 ]; then un=(unshare -n); else un=(unshare -rn); fi
+  exec "${un[@]}" env GLEB_IN_NETNS=1 bash -c \
+    'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$0" "$@"' "$0" "${args[@]}"
+fi
+
+declare -A pid
+cleanup() {
+  for n in "${!pid[@]}"; do kill -TERM "${pid[$n]}" 2>/dev/null; done
+  sleep 0.2
+  for n in "${!pid[@]}"; do kill -KILL "${pid[$n]}" 2>/dev/null; done
+}
+trap 'echo "run_scene: interrupted, stopping the nodes" >&2; cleanup; exit 130' INT TERM
+
+if [ -n "$record" ]; then
+  lcm-logger --lcm-url="$url" -f "$record" -q >/dev/null 2>&1 &
+  pid[lcm-logger]=$!
+fi
+for n in $nodes; do
+  "$(bin "$n")" --scene "$scene" --url "$url" &
+  pid[$n]=$!
+done
+if [ $quiet -eq 1 ]; then
+  "$(bin coordinator)" --scene "$scene" --url "$url" 2> >(grep -v '^\[coordinator\] t = ' >&2) &
+else
+  "$(bin coordinator)" --scene "$scene" --url "$url" &
+fi
+cpid=$!
+wait $cpid; crc=$?
+
+# Every node ends when the coordinator stops it, or by its heartbeat timeout when the
+# coordinator has gone: bounded waits, then nothing is left running.
+fail=""
+for n in $nodes; do
+  p=${pid[$n]}
+  for _ in $(seq 1 150); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+  if kill -0 "$p" 2>/dev/null; then
+    kill -KILL "$p" 2>/dev/null; wait "$p" 2>/dev/null
+    fail="$fail $n(did not stop)"
+    continue
+  fi
+  wait "$p"; r=$?
+  if [ $r -ge 128 ]; then fail="$fail $n(killed by signal $((r - 128)))";
+  elif [ $r -ne 0 ]; then fail="$fail $n(exit $r)"; fi
+  unset "pid[$n]"
+done
+if [ -n "$record" ]; then kill -INT "${pid[lcm-logger]}" 2>/dev/null; wait "${pid[lcm-logger]}" 2>/dev/null; fi
+if [ $crc -ne 0 ] || [ -n "$fail" ]; then
+  echo "run_scene: FAILED: coordinator exit $crc${fail:+; nodes:$fail}" >&2
+  exit 1
+fi
+summary

@@ -1,0 +1,5 @@
+gleb_add_test(NAME scene_test SOURCES scene_test.cpp LIBS gleb_common LABELS unit)
+gleb_add_test(NAME contact_test SOURCES contact_test.cpp LIBS gleb_dem LABELS verification)
+gleb_add_test(NAME bus_test SOURCES bus_test.cpp LIBS gleb_common LABELS unit)
+target_compile_definitions(scene_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(contact_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,0 +1,146 @@
+// Contact law and disk–beam contact geometry (SPEC §2).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "common/scene.hpp"
+#include "dem_node/dem.hpp"
+
+namespace gleb::dem {
+namespace {
+
+// The validation disk on the Table-1 beam (SPEC §5).
+Hertz2D ValidationLaw() {
+  const double m = 1600 * M_PI * 0.02 * 0.02 * 2.5e-4;
+  const double Es = EffectiveModulus(70e9, 0.3, 103e9, 0.34);
+  return Hertz2D{M_PI * Es * 2.5e-4, 0.02, ZetaFromRestitution(0.6), m, false};
+}
+
+TEST(Hertz2D, DampingRatioFromRestitution) {
+  // SPEC §2: e_n = 0.6 gives zeta = 0.1605.
+  EXPECT_NEAR(ZetaFromRestitution(0.6), 0.1605, 5e-5);
+  EXPECT_NEAR(ZetaFromRestitution(1.0), 0.0, 1e-15);
+}
+
+TEST(Hertz2D, StiffnessMatchesFiniteDifference) {
+  const Hertz2D law = ValidationLaw();
+  // Central differences with step 1e-4 xi have truncation error ~1e-8 relative (F''' xi^2
+  // terms); round-off ~1e-16/1e-4 = 1e-12. Tolerance 1e-6.
+  for (double xi : {1e-10, 1e-9, 2.3e-9, 1e-7, 1e-5, 1e-3}) {
+    const double d = 1e-4 * xi;
+    const double fd = (law.Elastic(xi + d) - law.Elastic(xi - d)) / (2 * d);
+    EXPECT_NEAR(law.Stiffness(xi) / fd, 1.0, 1e-6) << xi;
+  }
+  // Force: the closed form pi E* h xi / ln(4R/xi) at one point, and the validity limit.
+  const double xi = 2.3e-9;
+  EXPECT_NEAR(law.Elastic(xi), law.k0 * xi / std::log(4 * 0.02 / xi), 1e-18);
+  EXPECT_NEAR(std::log(4 * law.rstar / law.MaxOverlap()), 1.0, 1e-12);
+  // No attraction by default: a fast separation gives zero force, not a pull.
+  EXPECT_EQ(law.Force(xi, -10.0), 0.0);
+  Hertz2D attract = law;
+  attract.attraction = true;
+  EXPECT_LT(attract.Force(xi, -10.0), 0.0);
+}
+
+Scene BounceScene(const std::string& integrator, double dt, double vy, bool attraction = false) {
+  std::ostringstream s;
+  s << "[run]\nname = \"bounce\"\nduration = 1.0\n[world]\ngravity = 0.0\n"
+    << "[coupling]\nscheme = \"serial\"\nwindow = " << dt << "\n"
+    << "[output]\nenabled = false\n"
+    << "[beam]\nlength = 0.1\nthickness = 2.5e-4\ndepth = 2.5e-4\ndensity = 8575\n"
+    << "youngs_modulus = 103e9\npoisson_ratio = 0.34\n"
+    << "[dem]\nintegrator = \"" << integrator << "\"\ndt = " << dt << "\n"
+    << "[dem.contact]\nallow_attraction = " << (attraction ? "true" : "false") << "\n"
+    << "[[dem.disks]]\nx = 0.05\ny = " << 1.25e-4 + 0.02 + 1e-9 << "\nvy = " << vy
+    << "\nradius = 0.02\nthickness = 2.5e-4\ndensity = 1600\nyoungs_modulus = 70e9\n"
+    << "poisson_ratio = 0.3\n";
+  return ParseScene(s.str(), "bounce.toml");
+}
+
+BeamGeometry FlatBeam(int elements) {
+  BeamGeometry g;
+  for (int i = 0; i <= elements; ++i) g.x.push_back(0.1 * i / elements);
+  g.half_thickness = 1.25e-4;
+  return g;
+}
+
+/// Rebound/impact speed ratio of a disk on the rigid (held) beam, no gravity.
+double Restitution(const std::string& integrator, double dt, bool attraction = false) {
+  const double v0 = 0.1;
+  Scene s = BounceScene(integrator, dt, -v0, attraction);
+  DemSystem dem(s, FlatBeam(50));
+  BeamWindow bw;
+  bw.start.u = Eigen::VectorXd::Zero(102);
+  bw.start.v = Eigen::VectorXd::Zero(102);
+  dem.PlaceInitial(bw.start);
+  bool touched = false;
+  for (int k = 0; k < 1000000; ++k) {
+    WindowResult r = dem.Window(k * dt, bw);
+    if (r.beam_contacts > 0) touched = true;
+    if (touched && r.beam_contacts == 0) return dem.velocity()[1] / v0;
+  }
+  return NAN;
+}
+
+TEST(Hertz2D, DiskBouncingOnRigidBeamReboundsWithRestitution) {
+  // Contact period 2 pi sqrt(m/Kn) ~ 1e-4 s at these overlaps, so dt = 1e-7 resolves it with
+  // ~1000 steps; halving dt moves the ratio by < 1e-3 (asserted), so what is left is the
+  // law's own deviation, not integration error. Measured (dt = 1e-7, v = 0.1 m/s):
+  //  - with a net attraction allowed: 0.594, i.e. -1 %: the dashpot c = 2 zeta sqrt(m Kn) is
+  //    built for a linear spring; the 2D Hertz stiffness varies (logarithmically) with overlap;
+  //  - with the default clamp Fn >= 0: 0.628: the contact ends when the dashpot would pull,
+  //    before the overlap closes, so less energy is dissipated (+4.6 %).
+  // Tolerances: 0.01 around 0.6 with attraction (the nonlinearity effect with margin), and the
+  // measured 0.628 +- 0.005 with the clamp.
+  for (const char* integ : {"gear5", "velocity-verlet"}) {
+    const double e1 = Restitution(integ, 2e-7), e2 = Restitution(integ, 1e-7);
+    const double ea = Restitution(integ, 1e-7, true);
+    std::printf("%s: e = %.6f (dt 2e-7), %.6f (dt 1e-7), %.6f with attraction allowed\n", integ,
+                e1, e2, ea);
+    EXPECT_NEAR(ea, 0.6, 0.01) << integ;
+    EXPECT_NEAR(e2, 0.628, 0.005) << integ;
+    EXPECT_NEAR(e1, e2, 1e-3) << integ;
+  }
+}
+
+TEST(BeamContact, LoadIsContinuousAcrossANodeAndCountedOnce) {
+  // A curved beam (nodal values of a smooth shape) and a disk pressed into it while its
+  // centre crosses node 25 at x = 0.05: the consistent nodal load must not jump and must sum
+  // to the contact's vertical component exactly once.
+  BeamGeometry g = FlatBeam(50);
+  BeamKinematics k;
+  k.u.resize(102);
+  k.v = Eigen::VectorXd::Zero(102);
+  for (int i = 0; i <= 50; ++i) {
+    const double x = g.x[i];
+    k.u[2 * i] = -1e-3 * std::sin(M_PI * x / 0.1) * std::sin(M_PI * x / 0.1);
+    k.u[2 * i + 1] = -1e-3 * M_PI / 0.1 * std::sin(2 * M_PI * x / 0.1);
+  }
+  const double xi0 = 3e-9;
+  Eigen::VectorXd prev;
+  double max_jump = 0, fref = 0;
+  for (double dx : {-2e-6, -1e-9, 0.0, 1e-9, 2e-6}) {
+    SurfacePoint sp;
+    PointAt(g, k, 0.05 + dx, &sp);
+    const double off = g.half_thickness + 0.02 - xi0;
+    Scene s = BounceScene("gear5", 1e-6, 0.0);
+    s.dem.disks[0].x = sp.cx + off * sp.nx;
+    s.dem.disks[0].y = sp.cy + off * sp.ny;
+    DemSystem dem(s, g);
+    Eigen::VectorXd L = dem.CurrentLoad(k);
+    const Hertz2D law = ValidationLaw();
+    fref = law.Elastic(xi0);
+    EXPECT_NEAR(L.segment(0, 102).reshaped(2, 51).row(0).sum(), -fref * sp.ny, 1e-6 * fref);
+    if (prev.size()) max_jump = std::max(max_jump, (L - prev).cwiseAbs().maxCoeff());
+    prev = L;
+  }
+  // Between samples 2e-6 m apart the load changes by O(1e-3) of F (shape functions vary on
+  // the element length 2e-3 m); across the node itself (1e-9 apart) it must be tiny.
+  EXPECT_LT(max_jump, 2e-3 * fref);
+}
+
+}  // namespace
+}  // namespace gleb::dem

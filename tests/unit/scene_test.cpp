@@ -1,0 +1,116 @@
+// Scenes are validated whole; errors name file, line, key, value and what is allowed.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "common/scene.hpp"
+
+namespace gleb {
+namespace {
+
+std::string Read(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+const std::string kBase = Read(std::string(GLEB_SOURCE_DIR) + "/scenes/validation_balanced.toml");
+
+std::string Replace(std::string s, const std::string& a, const std::string& b) {
+  const size_t p = s.find(a);
+  EXPECT_NE(p, std::string::npos) << a;
+  return s.replace(p, a.size(), b);
+}
+
+/// The line number of the first line containing `needle` in text.
+int LineOf(const std::string& text, const std::string& needle) {
+  const size_t p = text.find(needle);
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + p, '\n'));
+}
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseScene(text, "bad.toml");
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Scene, ShippedScenesAreValid) {
+  for (const char* n : {"validation_balanced", "validation_standard", "validation_soft",
+                        "free_vibration"}) {
+    const Scene s = LoadScene(std::string(GLEB_SOURCE_DIR) + "/scenes/" + n + ".toml");
+    EXPECT_EQ(s.num_steps, 50000) << n;
+    EXPECT_TRUE(s.needs_dem());
+  }
+  const Scene s = ParseScene(kBase, "x.toml");
+  EXPECT_EQ(s.substeps, 1);
+  EXPECT_EQ(s.record_every, 10);
+  EXPECT_EQ(s.beam.loads.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.beam.loads[0].envelope[1].second, 0.02465);
+}
+
+TEST(Scene, UnknownKeyNamesFileLineAndAllowedKeys) {
+  const std::string t = Replace(kBase, "elements = 50", "elements = 50\nelemnts = 40");
+  const std::string e = ErrorOf(t);
+  EXPECT_NE(e.find("bad.toml:" + std::to_string(LineOf(t, "elemnts"))), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key 'beam.elemnts'"), std::string::npos) << e;
+  EXPECT_NE(e.find("elements"), std::string::npos) << e;
+}
+
+TEST(Scene, NegativeRadiusIsOutOfRange) {
+  const std::string t = Replace(kBase, "radius = 0.02", "radius = -0.02");
+  const std::string e = ErrorOf(t);
+  EXPECT_NE(e.find("bad.toml:" + std::to_string(LineOf(t, "radius = -0.02"))), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("dem.disks[0].radius"), std::string::npos) << e;
+  EXPECT_NE(e.find("-0.02"), std::string::npos) << e;
+  EXPECT_NE(e.find("> 0"), std::string::npos) << e;
+}
+
+TEST(Scene, DiskDeepInsideTheBeamIsRefused) {
+  const std::string t = Replace(kBase, "rest_on_beam = true", "y = -0.001");
+  const std::string e = ErrorOf(t);
+  EXPECT_NE(e.find("dem.disks[0].y"), std::string::npos) << e;
+  EXPECT_NE(e.find("more than its radius"), std::string::npos) << e;
+}
+
+TEST(Scene, WindowMustBeWholeNumberOfDemSteps) {
+  std::string t = Replace(kBase, "dt = 2e-5", "dt = 3e-5");
+  EXPECT_NE(ErrorOf(t).find("not a whole number of DEM steps"), std::string::npos) << ErrorOf(t);
+  t = Replace(Replace(kBase, "dt = 2e-5", "dt = 1e-5"), "scheme = \"serial-compliant\"",
+                "scheme = \"serial\"");
+  EXPECT_EQ(ErrorOf(t), "");
+  EXPECT_EQ(ParseScene(t, "x").substeps, 2);
+  t = Replace(kBase, "dt = 2e-5", "dt = 1e-5");  // compliant needs one DEM step per window
+  EXPECT_NE(ErrorOf(t).find("serial-compliant"), std::string::npos);
+}
+
+TEST(Scene, BadEnumListsAllowedValues) {
+  const std::string e = ErrorOf(Replace(kBase, "integrator = \"gear5\"", "integrator = \"rk4\""));
+  EXPECT_NE(e.find("\"rk4\" is not valid"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"gear5\", \"velocity-verlet\""), std::string::npos) << e;
+}
+
+TEST(Scene, MissingKeyAndSyntaxErrorsNameTheLine) {
+  std::string e = ErrorOf(Replace(kBase, "length = 0.1\n", ""));
+  EXPECT_NE(e.find("missing key 'length'"), std::string::npos) << e;
+  const std::string t = Replace(kBase, "elements = 50", "elements = = 50");
+  e = ErrorOf(t);
+  EXPECT_NE(e.find("bad.toml:" + std::to_string(LineOf(t, "elements = ="))), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("TOML syntax"), std::string::npos) << e;
+  EXPECT_THROW(LoadScene("/nonexistent/scene.toml"), SceneError);
+}
+
+TEST(Scene, HashIsStableAndSensitive) {
+  EXPECT_EQ(HashText("abc"), HashText("abc"));
+  EXPECT_NE(HashText("abc"), HashText("abd"));
+  EXPECT_EQ(HashText("").size(), 16u);
+}
+
+}  // namespace
+}  // namespace gleb
