@@ -71,6 +71,7 @@ void Bus::Publish(const std::string& channel, const uint8_t* data, size_t n) {
 }
 
 void Bus::PublishLocked(const std::string& channel, const uint8_t* data, size_t n) {
+  if (drop_ && drop_(channel, published_++)) return;
   if (n > (1u << 28)) throw std::runtime_error("message on " + channel + " exceeds LCM's 2^28 B");
   if (lcm_.publish(channel, data, static_cast<unsigned int>(n)) != 0)
     throw std::runtime_error("LCM publish failed on channel " + channel);

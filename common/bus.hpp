@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <mutex>
@@ -61,6 +62,13 @@ class Bus {
   }
   const std::string& url() const { return url_; }
 
+  /// Fault injection for tests: messages for which `drop(channel, n)` is true (n counts the
+  /// messages published so far) are not sent, as if the network had lost them.
+  void SetDropFilter(std::function<bool(const std::string&, int64_t)> drop) {
+    std::lock_guard<std::mutex> lk(pub_mu_);
+    drop_ = std::move(drop);
+  }
+
  private:
   void PublishLocked(const std::string& channel, const uint8_t* data, size_t n);
   void OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
@@ -69,6 +77,8 @@ class Bus {
   lcm::LCM lcm_;
   std::mutex pub_mu_;
   std::vector<uint8_t> buf_;
+  std::function<bool(const std::string&, int64_t)> drop_;
+  int64_t published_ = 0;
   std::mutex sub_mu_;
   std::vector<std::pair<std::string, std::weak_ptr<Inbox>>> routes_;
   std::atomic<bool> running_{true};

@@ -1,8 +1,8 @@
 // The bus: memq:// in one process delivers every message, in order, to every subscriber;
 // URLs that could send traffic off this machine are refused.
-#include <gtest/gtest.h>
-
 #include "common/bus.hpp"
+
+#include <gtest/gtest.h>
 
 namespace gleb {
 namespace {

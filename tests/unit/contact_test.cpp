@@ -98,8 +98,8 @@ TEST(Hertz2D, DiskBouncingOnRigidBeamReboundsWithRestitution) {
   for (const char* integ : {"gear5", "velocity-verlet"}) {
     const double e1 = Restitution(integ, 2e-7), e2 = Restitution(integ, 1e-7);
     const double ea = Restitution(integ, 1e-7, true);
-    std::printf("%s: e = %.6f (dt 2e-7), %.6f (dt 1e-7), %.6f with attraction allowed\n", integ,
-                e1, e2, ea);
+    std::printf("%s: e = %.6f (dt 2e-7), %.6f (dt 1e-7), %.6f with attraction allowed\n", integ, e1,
+                e2, ea);
     EXPECT_NEAR(ea, 0.6, 0.01) << integ;
     EXPECT_NEAR(e2, 0.628, 0.005) << integ;
     EXPECT_NEAR(e1, e2, 1e-3) << integ;

@@ -1,10 +1,10 @@
 // Scenes are validated whole; errors name file, line, key, value and what is allowed.
+#include "common/scene.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <sstream>
-
-#include "common/scene.hpp"
 
 namespace gleb {
 namespace {
@@ -40,8 +40,8 @@ std::string ErrorOf(const std::string& text) {
 }
 
 TEST(Scene, ShippedScenesAreValid) {
-  for (const char* n : {"validation_balanced", "validation_standard", "validation_soft",
-                        "free_vibration"}) {
+  for (const char* n :
+       {"validation_balanced", "validation_standard", "validation_soft", "free_vibration"}) {
     const Scene s = LoadScene(std::string(GLEB_SOURCE_DIR) + "/scenes/" + n + ".toml");
     EXPECT_EQ(s.num_steps, 50000) << n;
     EXPECT_TRUE(s.needs_dem());
@@ -82,7 +82,7 @@ TEST(Scene, WindowMustBeWholeNumberOfDemSteps) {
   std::string t = Replace(kBase, "dt = 2e-5", "dt = 3e-5");
   EXPECT_NE(ErrorOf(t).find("not a whole number of DEM steps"), std::string::npos) << ErrorOf(t);
   t = Replace(Replace(kBase, "dt = 2e-5", "dt = 1e-5"), "scheme = \"serial-compliant\"",
-                "scheme = \"serial\"");
+              "scheme = \"serial\"");
   EXPECT_EQ(ErrorOf(t), "");
   EXPECT_EQ(ParseScene(t, "x").substeps, 2);
   t = Replace(kBase, "dt = 2e-5", "dt = 1e-5");  // compliant needs one DEM step per window

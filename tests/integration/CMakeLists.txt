@@ -1,0 +1,6 @@
+gleb_add_test(NAME cosim_test SOURCES cosim_test.cpp
+              LIBS gleb_inprocess_lib gleb_reference gleb_common LABELS integration TIMEOUT 600)
+target_compile_definitions(cosim_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           GLEB_BUILD_DIR="${CMAKE_BINARY_DIR}")
+# The multi-process runs need the node programs.
+add_dependencies(cosim_test coordinator fem_node dem_node logger_node gleb_summary gleb_inprocess)

@@ -1,0 +1,311 @@
+// The co-simulation end to end: the validation scenes as separate processes over udpm in a
+// private network namespace (launch/run_scene.sh) and in one process over memq://, against an
+// independent reference (tests/reference: rigid point mass at midspan, modal superposition).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <gleb/step_cmd_t.hpp>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "common/h5.hpp"
+#include "common/scene.hpp"
+#include "launch/inprocess.hpp"
+#include "tests/reference/point_mass_modal.hpp"
+
+namespace gleb {
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kSrc = GLEB_SOURCE_DIR, kBuild = GLEB_BUILD_DIR;
+
+std::string ReadFile(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::string Replace(std::string s, const std::string& a, const std::string& b) {
+  const size_t p = s.find(a);
+  if (p == std::string::npos) throw std::runtime_error("no '" + a + "' in scene");
+  return s.replace(p, a.size(), b);
+}
+
+/// A copy of a shipped scene writing to a fresh file under the test's temp dir.
+std::string SceneCopy(const std::string& name, const std::string& tag,
+                      const std::vector<std::pair<std::string, std::string>>& edits = {}) {
+  const fs::path dir = fs::temp_directory_path() / ("gleb_test_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::string t = ReadFile(kSrc + "/scenes/" + name + ".toml");
+  t = Replace(t, "file = \"out/" + name + ".h5\"",
+              "file = \"" + (dir / (tag + ".h5")).string() + "\"");
+  t = Replace(t, "name = \"" + name + "\"", "name = \"" + tag + "\"");
+  for (const auto& [a, b] : edits) t = Replace(t, a, b);
+  const std::string p = (dir / (tag + ".toml")).string();
+  std::ofstream(p) << t;
+  return p;
+}
+
+struct ShellRun {
+  int rc;
+  std::string out;  // stdout + stderr
+  double seconds;
+};
+
+ShellRun Shell(const std::string& cmd) {
+  const auto t0 = std::chrono::steady_clock::now();
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st), out,
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
+}
+
+std::string Launch() { return kSrc + "/launch/run_scene.sh --quiet --build " + kBuild + " "; }
+
+/// All datasets of a file, by path.
+std::map<std::string, std::vector<double>> Datasets(const std::string& path) {
+  auto f = h5::File::Open(path);
+  std::map<std::string, std::vector<double>> out;
+  for (const char* d : {"/beam/time",       "/beam/step",   "/beam/w",
+                        "/beam/theta",      "/beam/w_dot",  "/beam/theta_dot",
+                        "/beam/x",          "/dem/time",    "/dem/x",
+                        "/dem/y",           "/dem/phi",     "/dem/vx",
+                        "/dem/vy",          "/dem/omega",   "/dem/num_beam_contacts",
+                        "/dem/max_overlap", "/events/time", "/events/kind",
+                        "/events/disk",     "/gaps/step"})
+    if (h5::Exists(f.id(), d)) out[d] = h5::Read(f.id(), d);
+  return out;
+}
+
+std::vector<double> DiskY(const std::string& path, std::vector<double>* t) {
+  auto f = h5::File::Open(path);
+  *t = h5::Read(f.id(), "/dem/time");
+  return h5::Read(f.id(), "/dem/y");  // one disk: one column
+}
+
+double Attr(const std::string& path, const char* name) {
+  auto f = h5::File::Open(path);
+  return h5::ReadAttrDouble(f.id(), "/", name);
+}
+
+/// Frequency from upward mean crossings (linear interpolation between samples).
+double CrossingFrequency(const std::vector<double>& t, const std::vector<double>& y) {
+  double mean = 0;
+  for (double v : y) mean += v;
+  mean /= y.size();
+  double first = -1, last = -1;
+  int cycles = 0;
+  for (size_t i = 1; i < y.size(); ++i) {
+    const double a = y[i - 1] - mean, b = y[i] - mean;
+    if (a < 0 && b >= 0) {
+      const double tc = t[i - 1] + (t[i] - t[i - 1]) * (-a) / (b - a);
+      if (first < 0)
+        first = tc;
+      else
+        ++cycles;
+      last = tc;
+    }
+  }
+  return cycles / (last - first);
+}
+
+TEST(CoSimulation, BalancedSceneMultiProcessMatchesPointMassReferenceAndInProcessBitwise) {
+  const std::string mp = SceneCopy("validation_balanced", "balanced_mp");
+  ShellRun r = Shell(Launch() + mp);
+  ASSERT_EQ(r.rc, 0) << r.out;
+  std::printf("multi-process (udpm, netns) wall time %.2f s\n", r.seconds);
+  const std::string h5mp = LoadScene(mp).output_file;
+  EXPECT_EQ(Attr(h5mp, "complete"), 1.0);
+
+  // Independent reference: rigid point mass at midspan, 16 symmetric modes (the modal series
+  // is converged to ~1e-5 of the peak-to-peak there, tests/reference).
+  const Scene s = LoadScene(mp);
+  std::vector<double> t, y;
+  y = DiskY(h5mp, &t);
+  reference::PointMassBeamParams p;
+  p.point_mass = 1600 * M_PI * 0.02 * 0.02 * 2.5e-4;
+  p.modes = 16;
+  const double W = s.beam.loads[0].offset;
+  auto F = [W](double tt) {
+    const double A = 0.02465 * std::min(tt / 0.5, 1.0);
+    return W + A * std::sin(2 * M_PI * 5 * tt);
+  };
+  const std::vector<double> ref = reference::SimulateMidspan(p, F, 1.0, 1e-5, t);
+  double lo = 1e9, hi = -1e9, err = 0;
+  for (size_t i = 0; i < t.size(); ++i) {
+    lo = std::min(lo, ref[i]);
+    hi = std::max(hi, ref[i]);
+    err = std::max(err, std::fabs((y[i] - y[0]) - ref[i]));
+  }
+  std::printf("balanced: reference peak-to-peak %.4e m, max |disk - reference| %.3e m = %.4f %%\n",
+              hi - lo, err, 100 * err / (hi - lo));
+  // Issue 2: within 1 % of the peak-to-peak. Measured ~0.03 % with window 2e-5 s; the error
+  // is first order in the window (Galerkin–Newmark), see tests/fem.
+  EXPECT_LT(err, 0.01 * (hi - lo));
+
+  // The same scene in one process on memq:// gives bitwise the same file contents.
+  const std::string ip = SceneCopy("validation_balanced", "balanced_ip");
+  {
+    Bus bus("memq://");
+    const auto t0 = std::chrono::steady_clock::now();
+    ASSERT_EQ(RunInProcess(&bus, LoadScene(ip), false), 0);
+    std::printf("in-process (memq) wall time %.2f s\n",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  auto a = Datasets(h5mp), b = Datasets(LoadScene(ip).output_file);
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [k, v] : a) EXPECT_TRUE(v == b[k]) << k << " differs";
+}
+
+TEST(CoSimulation, FreeVibrationOscillatesAtTheEffectiveMassFrequency) {
+  const std::string sc = SceneCopy("free_vibration", "free_vib");
+  Bus bus("memq://");
+  ASSERT_EQ(RunInProcess(&bus, LoadScene(sc), false), 0);
+  const std::string h5 = LoadScene(sc).output_file;
+  std::vector<double> t, y = DiskY(h5, &t);
+  const double f = CrossingFrequency(t, y);
+  // Closed form: k = 192 EI / L^3 at midspan, mass = disk + 13/35 of the beam (SPEC §7 beam).
+  const double EI = 103e9 * 2.5e-4 * std::pow(2.5e-4, 3) / 12;
+  const double mb = 8575 * 0.1 * 2.5e-4 * 2.5e-4, md = 1600 * M_PI * 0.02 * 0.02 * 2.5e-4;
+  const double f0 = std::sqrt(192 * EI / 1e-3 / (md + 13.0 / 35.0 * mb)) / (2 * M_PI);
+  std::printf("free vibration: %.4f Hz, closed form %.4f Hz (%.3f %%)\n", f, f0,
+              100 * (f / f0 - 1));
+  EXPECT_NEAR(f / f0, 1.0, 0.005);  // issue 2: 0.5 %
+  EXPECT_LT(Attr(h5, "first_liftoff_time"), 0.0) << "the contact must never open";
+}
+
+TEST(CoSimulation, StandardCaseLiftsOffAndRecontactsWithoutBlowUp) {
+  const std::string sc = SceneCopy("validation_standard", "standard");
+  Bus bus("memq://");
+  ASSERT_EQ(RunInProcess(&bus, LoadScene(sc), false), 0);
+  const std::string h5 = LoadScene(sc).output_file;
+  const double lift = Attr(h5, "first_liftoff_time");
+  std::printf("standard case: first lift-off at %.5f s\n", lift);
+  EXPECT_GT(lift, 0.0);
+  auto d = Datasets(h5);
+  int lifts = 0, downs = 0;
+  for (double k : d["/events/kind"]) (k == 1 ? lifts : downs)++;
+  std::printf("standard case: %d lift-offs, %d touch-downs\n", lifts, downs);
+  EXPECT_GE(downs, 1);
+  EXPECT_GE(lifts, downs);
+  double mo = 0;
+  for (double v : d["/dem/max_overlap"]) mo = std::max(mo, v);
+  // Bounded overlap: the weight's overlap is ~2.3e-9 m; impacts stay far below 1e-6 m.
+  EXPECT_LT(mo, 1e-6);
+  for (double v : d["/dem/y"]) ASSERT_TRUE(std::isfinite(v));
+}
+
+TEST(CoSimulation, LostMessagesAreReRequestedAndChangeNothing) {
+  // Every 97th published message is lost; the run must complete, with the same results.
+  const std::string clean =
+      SceneCopy("validation_balanced", "lossy_ref", {{"duration = 1.0", "duration = 0.05"}});
+  const std::string lossy =
+      SceneCopy("validation_balanced", "lossy",
+                {{"duration = 1.0", "duration = 0.05"}, {"timeout_ms = 1000", "timeout_ms = 20"}});
+  {
+    Bus bus("memq://");
+    ASSERT_EQ(RunInProcess(&bus, LoadScene(clean), false), 0);
+  }
+  {
+    Bus bus("memq://");
+    int64_t lost = 0;
+    bus.SetDropFilter(
+        [&](const std::string&, int64_t n) { return n > 50 && n % 97 == 0 && ++lost; });
+    ASSERT_EQ(RunInProcess(&bus, LoadScene(lossy), false), 0);
+    std::printf("lost %lld messages\n", static_cast<long long>(lost));
+    EXPECT_GT(lost, 50);
+  }
+  auto a = Datasets(LoadScene(clean).output_file), b = Datasets(LoadScene(lossy).output_file);
+  for (const auto& [k, v] : a) EXPECT_TRUE(v == b[k]) << k << " differs";
+}
+
+TEST(CoSimulation, MessagesOfAnotherRunAreIgnoredAndCounted) {
+  const std::string sc =
+      SceneCopy("validation_balanced", "otherrun", {{"duration = 1.0", "duration = 0.02"}});
+  const Scene s = LoadScene(sc);
+  Bus bus("memq://");
+  std::atomic<bool> stop{false};
+  std::thread rogue([&] {
+    // Another run's messages on this run's channels (a misconfigured or replayed source).
+    Bus other("memq://");
+    for (int i = 0; i < 200 && !stop; ++i) {
+      gleb::step_cmd_t c;
+      c.step = i;
+      c.run_id = "someoneelse";
+      c.action = step_cmd_t::ACTION_STOP;
+      c.ok = 0;
+      bus.Publish(Channel(s.run_id, "STEP"), c);
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  });
+  const int rc = RunInProcess(&bus, s, false);
+  stop = true;
+  rogue.join();
+  ASSERT_EQ(rc, 0);
+  EXPECT_GT(Attr(s.output_file, "messages_dropped"), 0.0);
+  EXPECT_EQ(Attr(s.output_file, "complete"), 1.0);
+}
+
+TEST(CoSimulation, KillingFemNodeFailsTheLaunchNamingIt) {
+  const std::string sc =
+      SceneCopy("validation_balanced", "killfem",
+                {{"timeout_ms = 1000", "timeout_ms = 200"}, {"max_tries = 8", "max_tries = 5"}});
+  const auto t0 = std::chrono::steady_clock::now();
+  std::thread killer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+    Shell("pkill -9 -f 'fem_node --scene " + sc + "'");
+  });
+  ShellRun r = Shell(Launch() + sc);
+  killer.join();
+  const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("launch returned %d after %.1f s:\n%s\n", r.rc, el,
+              r.out.substr(r.out.size() > 600 ? r.out.size() - 600 : 0).c_str());
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.out.find("fem_node did not report step"), std::string::npos);
+  EXPECT_NE(r.out.find("fem_node(killed by signal 9)"), std::string::npos);
+  // Timeout 200 ms x 5 tries after the kill, plus the nodes' exits: well under 15 s.
+  EXPECT_LT(el, 2.5 + 15);
+  EXPECT_NE(Shell("pgrep -f '[s]cene " + sc + "'").rc, 0) << "orphan processes left";
+}
+
+TEST(CoSimulation, NodesExitWhenTheCoordinatorVanishes) {
+  const std::string sc =
+      SceneCopy("validation_balanced", "killcoord",
+                {{"timeout_ms = 1000", "timeout_ms = 200"}, {"max_tries = 8", "max_tries = 5"}});
+  std::thread killer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+    Shell("pkill -9 -f 'coordinator --scene " + sc + "'");
+  });
+  ShellRun r = Shell(Launch() + sc);
+  killer.join();
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.out.find("it has vanished"), std::string::npos) << r.out;
+  EXPECT_NE(Shell("pgrep -f '[s]cene " + sc + "'").rc, 0) << "orphan processes left";
+  // The logger closed its file: readable, and marked incomplete.
+  EXPECT_EQ(Attr(LoadScene(sc).output_file, "complete"), 0.0);
+}
+
+TEST(CoSimulation, MalformedSceneIsRefusedWithFileAndLine) {
+  const std::string sc =
+      SceneCopy("validation_balanced", "malformed", {{"radius = 0.02", "radius = -0.02"}});
+  ShellRun r = Shell(Launch() + sc);
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find(sc + ":"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("dem.disks[0].radius"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace gleb
