@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Builds and runs every test: the Release build's whole ctest suite (unit, verification,
+# integration: multi-process runs inside private network namespaces, which needs root or
+# unprivileged user namespaces), then the unit and verification tests under ASan + UBSan.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/build.sh
+(cd build && ctest --output-on-failure -j1)
+echo "== sanitizer build (ASan + UBSan): unit and verification tests"
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DGLEB_SANITIZE=ON -DGLEB_BUILD_BENCH=OFF >/dev/null
+cmake --build build-asan -j"$(nproc)" --target scene_test bus_test contact_test fem_beam_test \
+  fem_integrator_test reference_point_mass_test
+(cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --output-on-failure -L 'unit|verification')
