@@ -1,1 +1,1 @@
-# filled in later
+# Benchmarks are scripts here for now (bench/exchange.sh).
