@@ -72,6 +72,7 @@ class Coordinator {
 
   void PublishHeader() {
     run_header_t h;
+    h.step = -1;
     h.run_id = s_.run_id;
     h.scene_path = s_.path;
     h.scene_hash = s_.hash;

@@ -125,6 +125,7 @@ class FemNode {
   }
 
   void MakeModel() {
+    bm_.step = 0;
     bm_.run_id = s_.run_id;
     bm_.implementation = s_.beam.implementation;
     bm_.num_nodes = model_.num_nodes();

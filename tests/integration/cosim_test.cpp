@@ -298,6 +298,46 @@ TEST(CoSimulation, NodesExitWhenTheCoordinatorVanishes) {
   EXPECT_EQ(Attr(LoadScene(sc).output_file, "complete"), 0.0);
 }
 
+TEST(CoSimulation, WithoutLoggerConfirmationLostStatesAreRecordedAsGaps) {
+  const std::string sc = SceneCopy("validation_balanced", "gaps",
+                                   {{"duration = 1.0", "duration = 0.02"},
+                                    {"interval = 2e-4", "interval = 2e-4\nconfirm = false"}});
+  const Scene s = LoadScene(sc);
+  Bus bus("memq://");
+  int64_t dem_states = 0, lost = 0;
+  bus.SetDropFilter([&](const std::string& ch, int64_t) {
+    if (ch != Channel(s.run_id, "DEM_STATE")) return false;
+    return ++dem_states > 20 && dem_states % 10 == 0 && ++lost;
+  });
+  ASSERT_EQ(RunInProcess(&bus, s, false), 0);
+  auto d = Datasets(s.output_file);
+  std::printf("lost %lld DEM_STATE messages, %zu gaps recorded\n", static_cast<long long>(lost),
+              d["/gaps/step"].size());
+  EXPECT_GT(lost, 0);
+  EXPECT_EQ(static_cast<int64_t>(d["/gaps/step"].size()), lost);
+  EXPECT_EQ(Attr(s.output_file, "complete"), 0.0);
+}
+
+TEST(CoSimulation, KilledLoggerLeavesAReadableFileAndFailsTheRun) {
+  const std::string sc =
+      SceneCopy("validation_balanced", "killlog",
+                {{"timeout_ms = 1000", "timeout_ms = 200"}, {"max_tries = 8", "max_tries = 5"}});
+  std::thread killer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(3000));
+    Shell("pkill -9 -f 'logger_node --scene " + sc + "'");
+  });
+  ShellRun r = Shell(Launch() + sc);
+  killer.join();
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.out.find("logger_node did not report step"), std::string::npos) << r.out;
+  // Flushed at least every 0.5 s: the file opens and holds the first second of wall time.
+  auto f = h5::File::Open(LoadScene(sc).output_file);
+  std::vector<double> t = h5::Read(f.id(), "/beam/time");
+  std::printf("killed logger's file: %zu rows readable, up to t = %g s\n", t.size(),
+              t.empty() ? 0.0 : t.back());
+  EXPECT_GT(t.size(), 10u);
+}
+
 TEST(CoSimulation, MalformedSceneIsRefusedWithFileAndLine) {
   const std::string sc =
       SceneCopy("validation_balanced", "malformed", {{"radius = 0.02", "radius = -0.02"}});
