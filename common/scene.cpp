@@ -280,46 +280,95 @@ Scene ParseScene(const std::string& text, const std::string& path) {
     d.integrator = r.Str("integrator", "gear5", {"gear5", "velocity-verlet"});
     d.dt = r.Num("dt", std::nullopt, 0.0, 1.0, "s", true);
     d.max_overlap_fraction = r.Num("max_overlap_fraction", 0.1, 0.0, 1.0, "", true);
+    d.skin = r.Num("skin", 0.0, 0.0, 1e3, "m");
+    d.threads = static_cast<int>(r.Int("threads", 1, 1, 256));
+    d.allow_unstable_dt = r.Bool("allow_unstable_dt", false);
     {
       Tab c(SubTable(r, "contact", path, false), "dem.contact", path);
-      d.normal_law = c.Str("normal", "hertz2d", {"hertz2d"});
+      d.normal_law = c.Str("normal", "hertz2d", {"hertz2d", "linear"});
+      d.tangential = c.Str("tangential", "none", {"none", "mindlin", "linear"});
+      d.rolling = c.Str("rolling", "none", {"none", "constant"});
       d.restitution = c.Num("restitution", 0.6, 0.0, 1.0, "", true);
+      d.friction = c.Num("friction", 0.3, 0.0, 1e3, "");
+      d.rolling_friction = c.Num("rolling_friction", 0.03, 0.0, 1e3, "");
       d.allow_attraction = c.Bool("allow_attraction", false);
+      d.contact_time =
+          c.Num("contact_time",
+                d.normal_law == "linear" ? std::optional<double>() : std::optional<double>(0.0),
+                0.0, 1.0, "s");
+      d.kt_ratio = c.Num("kt_ratio", 2.0 / 7.0, 0.0, 1e3, "");
       c.Done();
+      if (d.normal_law == "linear" && !(d.contact_time > 0))
+        c.Fail("contact_time", "must be > 0 s for the linear law");
+    }
+    {
+      Tab w(SubTable(r, "walls", path, false), "dem.walls", path);
+      d.wall_left = w.Bool("left", false);
+      d.wall_right = w.Bool("right", false);
+      d.has_floor = w.Has("floor");
+      d.floor_y = w.Num("floor", 0.0, -kInf, kInf, "m");
+      w.Done();
+    }
+    if (r.Has("layer")) {
+      Tab l(SubTable(r, "layer", path, true), "dem.layer", path);
+      LayerSpec& ly = d.layer;
+      ly.packing = l.Str("packing", std::nullopt, {"hexagonal", "random"});
+      ly.count = static_cast<int>(l.Int("count", std::nullopt, 1, 10000000));
+      if (ly.packing == "hexagonal") {
+        ly.radius = l.Num("radius", std::nullopt, 0.0, 1e3, "m", true);
+      } else {
+        ly.radius_min = l.Num("radius_min", std::nullopt, 0.0, 1e3, "m", true);
+        ly.radius_max = l.Num("radius_max", std::nullopt, ly.radius_min, 1e3, "m");
+        ly.seed = static_cast<uint64_t>(l.Int("seed", 1, 0, INT64_MAX));
+        ly.gap = l.Num("gap", 0.0, 0.0, 1e3, "m");
+      }
+      ly.density = l.Num("density", std::nullopt, 0.0, 1e6, "kg/m^3", true);
+      ly.youngs_modulus = l.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
+      ly.poisson_ratio = l.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
+      ly.thickness = l.Num("thickness", s.beam.depth, 0.0, 1e3, "m", true);
+      l.Done();
+      try {
+        d.disks = GenerateLayer(ly, s.beam.length, s.beam.thickness / 2);
+      } catch (const std::exception& e) {
+        throw SceneError(path + ": [dem.layer] " + e.what());
+      }
     }
     const toml::node* dn = r.Node("disks");
-    if (!dn || !dn->as_array() || !dn->as_array()->is_array_of_tables() || dn->as_array()->empty())
+    if (d.disks.empty() && (!dn || !dn->as_array() || !dn->as_array()->is_array_of_tables() ||
+                            dn->as_array()->empty()))
       throw SceneError(path + ":" + std::to_string(r.Line(dn)) +
-                       ": [dem] needs at least one [[dem.disks]] entry");
+                       ": [dem] needs [dem.layer] or at least one [[dem.disks]] entry");
     int i = 0;
-    for (const auto& e : *dn->as_array()) {
-      Tab t(*e.as_table(), "dem.disks[" + std::to_string(i++) + "]", path);
-      DiskSpec k;
-      k.line = static_cast<int>(e.source().begin.line);
-      k.radius = t.Num("radius", std::nullopt, 0.0, 1e3, "m", true);
-      k.thickness = t.Num("thickness", s.beam.depth, 0.0, 1e3, "m", true);
-      k.density = t.Num("density", std::nullopt, 0.0, 1e6, "kg/m^3", true);
-      k.youngs_modulus = t.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
-      k.poisson_ratio = t.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
-      k.x = t.Num("x", std::nullopt, 0.0, s.beam.length, "m");
-      k.rest_on_beam = t.Bool("rest_on_beam", false);
-      if (k.rest_on_beam) {
-        if (t.Has("y")) t.Fail("y", "must not be given with rest_on_beam = true");
-      } else {
-        k.y = t.Num("y", std::nullopt, -kInf, kInf, "m");
-        const double bottom = s.beam.thickness / 2;  // straight beam's top fibre
-        const double overlap = bottom - (k.y - k.radius);
-        if (overlap > k.radius)
-          t.Fail("y", "= " + Fmt(k.y) + " puts the disk " + Fmt(overlap) +
-                          " m into the beam, more than its radius " + Fmt(k.radius) +
-                          " m (allowed: y > " + Fmt(bottom) + ")");
+    if (dn && dn->as_array())
+      for (const auto& e : *dn->as_array()) {
+        if (!e.as_table()) throw SceneError(path + ": dem.disks must be an array of tables");
+        Tab t(*e.as_table(), "dem.disks[" + std::to_string(i++) + "]", path);
+        DiskSpec k;
+        k.line = static_cast<int>(e.source().begin.line);
+        k.radius = t.Num("radius", std::nullopt, 0.0, 1e3, "m", true);
+        k.thickness = t.Num("thickness", s.beam.depth, 0.0, 1e3, "m", true);
+        k.density = t.Num("density", std::nullopt, 0.0, 1e6, "kg/m^3", true);
+        k.youngs_modulus = t.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
+        k.poisson_ratio = t.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
+        k.x = t.Num("x", std::nullopt, 0.0, s.beam.length, "m");
+        k.rest_on_beam = t.Bool("rest_on_beam", false);
+        if (k.rest_on_beam) {
+          if (t.Has("y")) t.Fail("y", "must not be given with rest_on_beam = true");
+        } else {
+          k.y = t.Num("y", std::nullopt, -kInf, kInf, "m");
+          const double bottom = s.beam.thickness / 2;  // straight beam's top fibre
+          const double overlap = bottom - (k.y - k.radius);
+          if (overlap > k.radius)
+            t.Fail("y", "= " + Fmt(k.y) + " puts the disk " + Fmt(overlap) +
+                            " m into the beam, more than its radius " + Fmt(k.radius) +
+                            " m (allowed: y > " + Fmt(bottom) + ")");
+        }
+        k.vx = t.Num("vx", 0.0, -kInf, kInf, "m/s");
+        k.vy = t.Num("vy", 0.0, -kInf, kInf, "m/s");
+        k.omega = t.Num("omega", 0.0, -kInf, kInf, "rad/s");
+        t.Done();
+        d.disks.push_back(k);
       }
-      k.vx = t.Num("vx", 0.0, -kInf, kInf, "m/s");
-      k.vy = t.Num("vy", 0.0, -kInf, kInf, "m/s");
-      k.omega = t.Num("omega", 0.0, -kInf, kInf, "rad/s");
-      t.Done();
-      d.disks.push_back(k);
-    }
     r.Done();
     double n = s.window / d.dt;
     s.substeps = static_cast<int>(std::llround(n));

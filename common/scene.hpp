@@ -44,13 +44,38 @@ struct DiskSpec {
   int line = 0;  ///< source line of the [[dem.disks]] entry, for messages
 };
 
+/// A generated layer of disks between the side walls on the straight beam.
+struct LayerSpec {
+  std::string packing = "none";  ///< "none" | "hexagonal" | "random"
+  int count = 0;
+  double radius = 0;                      ///< hexagonal: the disks' radius (m)
+  double radius_min = 0, radius_max = 0;  ///< random: uniform radii in [min, max]
+  uint64_t seed = 1;
+  double density = 0, youngs_modulus = 0, poisson_ratio = 0, thickness = 0;
+  double gap = 0;  ///< random: clearance between lattice sites (m)
+};
+
 struct DemSpec {
   std::string integrator = "gear5";  ///< "gear5" | "velocity-verlet"
   double dt = 0.0;                   ///< s
-  std::string normal_law = "hertz2d";
+  // contact model (SPEC §2), chosen by name (dem_node/contact_models.hpp registry)
+  std::string normal_law = "hertz2d";  ///< "hertz2d" | "linear"
+  std::string tangential = "none";     ///< "none" | "mindlin" | "linear"
+  std::string rolling = "none";        ///< "none" | "constant" (paper eq. 10)
   double restitution = 0.6;
+  double friction = 0.3;
+  double rolling_friction = 0.03;
   bool allow_attraction = false;
+  double contact_time = 0.0;          ///< linear law: s
+  double kt_ratio = 2.0 / 7.0;        ///< linear tangential: kt / kn
   double max_overlap_fraction = 0.1;  ///< blow-up guard: overlap / radius
+  double skin = 0.0;                  ///< neighbour-list skin, m (0: 0.3 x the smallest radius)
+  int threads = 1;                    ///< OpenMP threads in the force loop
+  bool allow_unstable_dt = false;     ///< run even if dt exceeds the computed stable step
+  bool wall_left = false, wall_right = false;  ///< rigid walls at x = 0 and x = beam length
+  bool has_floor = false;  ///< a rigid floor at y = floor_y (instead of, or above, the beam)
+  double floor_y = 0.0;
+  LayerSpec layer;
   std::vector<DiskSpec> disks;
 };
 
@@ -86,6 +111,8 @@ struct Scene {
 Scene LoadScene(const std::string& path);
 /// Parses scene text (path is used in messages); throws SceneError.
 Scene ParseScene(const std::string& text, const std::string& path);
+/// Disks of a generated layer (deterministic; seeded for random packings).
+std::vector<DiskSpec> GenerateLayer(const LayerSpec& l, double width, double base_y);
 /// FNV-1a 64-bit hash, hex.
 std::string HashText(const std::string& text);
 

@@ -1,6 +1,9 @@
-add_library(gleb_dem beam_surface.cpp dem.cpp)
+find_package(OpenMP REQUIRED)
+add_library(gleb_dem beam_surface.cpp dem.cpp neighbor.cpp)
 gleb_target_defaults(gleb_dem)
-target_link_libraries(gleb_dem PUBLIC Eigen3::Eigen gleb_common)
+target_link_libraries(gleb_dem PUBLIC Eigen3::Eigen gleb_common OpenMP::OpenMP_CXX)
+# The contact loop: -O3, and sqrt without the errno branch (results unchanged).
+target_compile_options(gleb_dem PRIVATE $<$<CONFIG:Release>:-O3> -fno-math-errno)
 add_library(gleb_dem_node node.cpp)
 gleb_target_defaults(gleb_dem_node)
 target_link_libraries(gleb_dem_node PUBLIC gleb_dem gleb_common)

@@ -1,153 +1,495 @@
 #include "dem_node/dem.hpp"
 
+#include <omp.h>
+
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
 namespace gleb::dem {
 
 namespace {
-std::string Where(int disk, double t) {
+
+std::string Num(double v) {
   std::ostringstream o;
   o.precision(9);
-  o << "disk " << disk << " at t = " << t << " s";
+  o << v;
   return o.str();
 }
+std::string Where(int disk, double t) {
+  return "disk " + std::to_string(disk) + " at t = " + Num(t) + " s";
+}
+
 // Gear 5th-order corrector coefficients for second-order equations with velocity-dependent
 // forces (SPEC §4; Allen & Tildesley, Poschel & Schwager).
 constexpr double kGear[6] = {3.0 / 16, 251.0 / 360, 1.0, 11.0 / 18, 1.0 / 6, 1.0 / 60};
+
+struct RollNone {
+  static constexpr bool kOn = false;
+};
+struct RollConstant {
+  static constexpr bool kOn = true;
+};
+
 }  // namespace
+
+/// One model combination: the disk–disk pair loop, the wall loop and the beam's contact law.
+struct DemSystem::Kernel {
+  void (*pairs)(DemSystem&, double t) = nullptr;
+  void (*walls)(DemSystem&, double t) = nullptr;
+  NormalOut (*normal)(const PairConst&, const ModelConst&, double, double) = nullptr;
+  double (*tangential)(const PairConst&, const ModelConst&, const NormalOut&, double, double,
+                       double, double*) = nullptr;
+  double (*max_overlap)(const PairConst&) = nullptr;
+  bool roll = false;
+
+  /// Disk–disk contacts over the half neighbour list, pair forces stored per pair (SPEC §2,
+  /// paper eqs. 1–11); every pair is written by one thread, so any thread count gives the
+  /// same numbers.
+  template <class N, class T, class Rl>
+  static void Pairs(DemSystem& s, double t) {
+    const NeighborList& nl = s.nl_;
+    const int n = s.n_;
+    const double* x = s.q_[0][0].data();
+    const double* y = s.q_[1][0].data();
+    const double vs = s.gear_ ? 1.0 / s.h_ : 1.0;
+    const double* vx = s.q_[0][1].data();
+    const double* vy = s.q_[1][1].data();
+    const double* w = s.q_[2][1].data();
+    const double* r = s.r_.data();
+    const ModelConst mc = s.mc_;
+    const double dt = s.h_, lim = s.scene_.dem.max_overlap_fraction;
+    double* hist = s.nl_.hist_.data();
+    bool bad = false;
+    int bad_i = 0, bad_j = 0;
+    double bad_xi = 0;
+#pragma omp parallel for schedule(static) \
+    num_threads(s.scene_.dem.threads) if (s.scene_.dem.threads > 1)
+    for (int i = 0; i < n; ++i) {
+      for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
+        const int j = nl.j_[k];
+        const double dx = x[i] - x[j], dy = y[i] - y[j], rs = r[i] + r[j];
+        const double d2 = dx * dx + dy * dy;
+        if (d2 >= rs * rs) {
+          s.pfx_[k] = s.pfy_[k] = s.pti_[k] = s.ptj_[k] = s.pfn_[k] = 0;
+          if constexpr (T::kHistory) hist[k] = 0;  // the contact ended: its history goes
+          continue;
+        }
+        const double d = std::sqrt(d2), nx = dx / d, ny = dy / d, xi = rs - d;
+        if (xi > lim * std::min(r[i], r[j])) {
+#pragma omp critical
+          {
+            bad = true;
+            bad_i = i;
+            bad_j = j;
+            bad_xi = xi;
+          }
+          continue;
+        }
+        const double rvx = (vx[i] - vx[j]) * vs, rvy = (vy[i] - vy[j]) * vs;
+        const double xi_dot = -(rvx * nx + rvy * ny);
+        const double vt = (-rvx * ny + rvy * nx) - (w[i] * r[i] + w[j] * r[j]) * vs;
+        const PairConst& pc = nl.pc_[k];
+        const NormalOut no = N::Eval(pc, mc, xi, xi_dot);
+        const double ft = T::Eval(pc, mc, no, xi, vt, dt, &hist[k]);
+        // t = (-n_y, n_x): force on i, torques -R Ft on both.
+        s.pfx_[k] = no.fn * nx - ft * ny;
+        s.pfy_[k] = no.fn * ny + ft * nx;
+        s.pti_[k] = -r[i] * ft;
+        s.ptj_[k] = -r[j] * ft;
+        if constexpr (Rl::kOn) s.pfn_[k] = std::fabs(no.fn);
+      }
+    }
+    if (bad)
+      throw std::runtime_error("blow-up: disks " + std::to_string(bad_i) + " and " +
+                               std::to_string(bad_j) + " overlap by " + Num(bad_xi) +
+                               " m at t = " + Num(t) + " s (limit " + Num(lim) + " of the radius)");
+      // Gather in a fixed order per particle.
+#pragma omp parallel for schedule(static) \
+    num_threads(s.scene_.dem.threads) if (s.scene_.dem.threads > 1)
+    for (int i = 0; i < n; ++i) {
+      double fx = 0, fy = 0, tq = 0, fn = 0;
+      for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
+        fx += s.pfx_[k];
+        fy += s.pfy_[k];
+        tq += s.pti_[k];
+        if constexpr (Rl::kOn) fn += s.pfn_[k];
+      }
+      for (int q = nl.tstart_[i]; q < nl.tstart_[i + 1]; ++q) {
+        const int k = nl.tpair_[q];
+        fx -= s.pfx_[k];
+        fy -= s.pfy_[k];
+        tq += s.ptj_[k];
+        if constexpr (Rl::kOn) fn += s.pfn_[k];
+      }
+      s.f_[0][i] = fx;
+      s.f_[1][i] = fy;
+      s.f_[2][i] = tq;
+      s.fn_sum_[i] = fn;
+    }
+  }
+
+  /// Rigid walls at x = 0, x = L and a floor, with the beam's material (SPEC §2).
+  template <class N, class T, class Rl>
+  static void Walls(DemSystem& s, double t) {
+    const DemSpec& d = s.scene_.dem;
+    if (!d.wall_left && !d.wall_right && !d.has_floor) return;
+    const double L = s.scene_.beam.length, dt = s.h_, vs = s.gear_ ? 1.0 / s.h_ : 1.0;
+    const double aw = (1 - s.scene_.beam.poisson_ratio * s.scene_.beam.poisson_ratio) /
+                      s.scene_.beam.youngs_modulus;
+    const double bw = (2 - s.scene_.beam.poisson_ratio) /
+                      (s.scene_.beam.youngs_modulus / (2 * (1 + s.scene_.beam.poisson_ratio)));
+    Reactions& re = s.react_;
+    re.left_x = re.left_y = re.right_x = re.right_y = re.floor_x = re.floor_y = 0;
+    std::vector<double>& wf = s.wall_force_;  // per disk and wall: fx, fy (on the disk)
+    wf.assign(6 * static_cast<size_t>(s.n_), 0.0);
+    bool bad = false;
+    int bad_i = 0;
+    double bad_xi = 0;
+#pragma omp parallel for schedule(static) num_threads(d.threads) if (d.threads > 1)
+    for (int i = 0; i < s.n_; ++i) {
+      const double x = s.q_[0][0][i], y = s.q_[1][0][i], r = s.r_[i];
+      for (int wi = 0; wi < 3; ++wi) {
+        double xi, nx, ny;
+        if (wi == 0) {
+          if (!d.wall_left || x - r >= 0) {
+            s.wall_hist_[0][i] = 0;  // a contact that ended drops its history
+            continue;
+          }
+          xi = r - x, nx = 1, ny = 0;
+        } else if (wi == 1) {
+          if (!d.wall_right || x + r <= L) {
+            s.wall_hist_[1][i] = 0;
+            continue;
+          }
+          xi = r - (L - x), nx = -1, ny = 0;
+        } else {
+          if (!d.has_floor || y - r >= d.floor_y) {
+            s.wall_hist_[2][i] = 0;
+            continue;
+          }
+          xi = r - (y - d.floor_y), nx = 0, ny = 1;
+        }
+        if (xi > d.max_overlap_fraction * r) {
+#pragma omp critical
+          {
+            bad = true;
+            bad_i = i;
+            bad_xi = xi;
+          }
+          continue;
+        }
+        const double vx = s.q_[0][1][i] * vs, vy = s.q_[1][1][i] * vs, w = s.q_[2][1][i] * vs;
+        const double xi_dot = -(vx * nx + vy * ny);
+        const double vt = (-vx * ny + vy * nx) - w * r;
+        const PairConst pc{M_PI * s.thick_[i] / (s.a_[i] + aw), r, s.m_[i],
+                           (s.b_[i] + bw) / (s.a_[i] + aw)};
+        const NormalOut no = N::Eval(pc, s.mc_, xi, xi_dot);
+        const double ft = T::Eval(pc, s.mc_, no, xi, vt, dt, &s.wall_hist_[wi][i]);
+        const double fx = no.fn * nx - ft * ny, fy = no.fn * ny + ft * nx;
+        s.f_[0][i] += fx;
+        s.f_[1][i] += fy;
+        s.f_[2][i] -= r * ft;
+        if constexpr (Rl::kOn) s.fn_sum_[i] += std::fabs(no.fn);
+        wf[6 * i + 2 * wi] = fx;
+        wf[6 * i + 2 * wi + 1] = fy;
+      }
+    }
+    if (bad)
+      throw std::runtime_error("blow-up: " + Where(bad_i, t) + " overlaps a wall by " +
+                               Num(bad_xi) + " m");
+    for (int i = 0; i < s.n_; ++i) {  // reactions on the walls, summed in disk order
+      re.left_x -= wf[6 * i], re.left_y -= wf[6 * i + 1];
+      re.right_x -= wf[6 * i + 2], re.right_y -= wf[6 * i + 3];
+      re.floor_x -= wf[6 * i + 4], re.floor_y -= wf[6 * i + 5];
+    }
+  }
+
+  template <class N, class T, class Rl>
+  static std::unique_ptr<Kernel> Make() {
+    auto k = std::make_unique<Kernel>();
+    k->pairs = &Pairs<N, T, Rl>;
+    k->walls = &Walls<N, T, Rl>;
+    k->normal = &N::Eval;
+    k->tangential = &T::Eval;
+    k->max_overlap = &N::MaxOverlap;
+    k->roll = Rl::kOn;
+    return k;
+  }
+  template <class N, class T>
+  static std::unique_ptr<Kernel> MakeR(const std::string& rolling) {
+    return rolling == "constant" ? Make<N, T, RollConstant>() : Make<N, T, RollNone>();
+  }
+  template <class N>
+  static std::unique_ptr<Kernel> MakeT(const std::string& tang, const std::string& rolling) {
+    if (tang == "mindlin") return MakeR<N, MindlinTangential>(rolling);
+    if (tang == "linear") return MakeR<N, LinearTangential>(rolling);
+    return MakeR<N, NoTangential>(rolling);
+  }
+  static std::unique_ptr<Kernel> Resolve(const DemSpec& d) {
+    return d.normal_law == "linear" ? MakeT<LinearNormal>(d.tangential, d.rolling)
+                                    : MakeT<HertzNormal>(d.tangential, d.rolling);
+  }
+};
+
+const std::vector<ModelEntry>& NormalModels() {
+  static const std::vector<ModelEntry> v = {
+      {"hertz2d", "2D Hertz (Gerl & Zippelius, paper's simplification) with restitution dashpot"},
+      {"linear", "linear spring-dashpot (Cundall & Strack) from e_n and a contact time"}};
+  return v;
+}
+const std::vector<ModelEntry>& TangentialModels() {
+  static const std::vector<ModelEntry> v = {
+      {"none", "no tangential force"},
+      {"mindlin", "simplified Mindlin-Deresiewicz with cut-off and Coulomb sliding"},
+      {"linear", "linear tangential spring with dashpot and Coulomb cut-off"}};
+  return v;
+}
+const std::vector<ModelEntry>& RollingModels() {
+  static const std::vector<ModelEntry> v = {
+      {"none", "no rolling resistance"},
+      {"constant", "paper eq. 10: M = -mu_r R sum|Fn| sign(w), never reversing w in a step"}};
+  return v;
+}
+
+DemSystem::~DemSystem() = default;
 
 DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
     : scene_(scene),
       beam_(std::move(beam)),
       h_(scene.dem.dt),
-      substeps_(scene.substeps),
       gear_(scene.dem.integrator == "gear5"),
       g_(scene.gravity) {
-  const auto& b = scene.beam;
-  const double zeta = ZetaFromRestitution(scene.dem.restitution);
-  const int n = static_cast<int>(scene.dem.disks.size());
-  for (const auto& d : scene.dem.disks) {
-    Disk k;
-    k.radius = d.radius;
-    k.thickness = d.thickness;
-    k.mass = d.density * M_PI * d.radius * d.radius * d.thickness;  // SPEC §1
-    k.inertia = 0.5 * k.mass * d.radius * d.radius;
-    const double Es =
-        EffectiveModulus(d.youngs_modulus, d.poisson_ratio, b.youngs_modulus, b.poisson_ratio);
-    // Disk–beam: R* = R_disk (beam radius infinite), m* = disk mass (documented choice:
-    // the beam's share of mass is not known to the DEM; SPEC §2 leaves it open).
-    k.beam_law =
-        Hertz2D{M_PI * Es * d.thickness, d.radius, zeta, k.mass, scene.dem.allow_attraction};
-    disks_.push_back(k);
+  const DemSpec& d = scene.dem;
+  n_ = static_cast<int>(d.disks.size());
+  mc_.zeta = ZetaFromRestitution(d.restitution);
+  mc_.mu = d.friction;
+  mc_.mu_r = d.rolling == "constant" ? d.rolling_friction : 0.0;
+  mc_.attraction = d.allow_attraction;
+  mc_.tc = d.contact_time;
+  mc_.ln_e = std::log(d.restitution);
+  mc_.kt_ratio = d.kt_ratio;
+  if (d.tangential == "none") mc_.mu = 0;
+  kernel_ = Kernel::Resolve(d);
+  double rmin = std::numeric_limits<double>::infinity();
+  for (const auto& s : d.disks) {
+    r_.push_back(s.radius);
+    const double m = s.density * M_PI * s.radius * s.radius * s.thickness;  // SPEC §1
+    m_.push_back(m);
+    im_.push_back(1.0 / m);
+    iI_.push_back(2.0 / (m * s.radius * s.radius));  // I = m R^2 / 2
+    thick_.push_back(s.thickness);
+    a_.push_back((1 - s.poisson_ratio * s.poisson_ratio) / s.youngs_modulus);
+    b_.push_back((2 - s.poisson_ratio) / (s.youngs_modulus / (2 * (1 + s.poisson_ratio))));
+    rmin = std::min(rmin, s.radius);
   }
-  for (auto& r : r_) r = Eigen::VectorXd::Zero(3 * n);
-  acc_ = Eigen::VectorXd::Zero(3 * n);
-  for (int i = 0; i < n; ++i) {
-    const auto& d = scene.dem.disks[i];
-    r_[0].segment<3>(3 * i) << d.x, d.y, 0.0;
-    r_[1].segment<3>(3 * i) << d.vx, d.vy, d.omega;
+  skin_ = d.skin > 0 ? d.skin : 0.3 * rmin;
+  for (auto& dof : q_)
+    for (auto& v : dof) v.assign(n_, 0.0);
+  for (auto& v : f_) v.assign(n_, 0.0);
+  fn_sum_.assign(n_, 0.0);
+  for (auto& v : wall_hist_) v.assign(n_, 0.0);
+  beam_hist_.assign(n_, 0.0);
+  in_contact_.assign(n_, 0);
+  beam_touch_.assign(n_, 0);
+  for (int i = 0; i < n_; ++i) {
+    const auto& s = d.disks[i];
+    q_[0][0][i] = s.x;
+    q_[1][0][i] = s.y;
+    q_[0][1][i] = s.vx;
+    q_[1][1][i] = s.vy;
+    q_[2][1][i] = s.omega;
   }
-  in_contact_.assign(n, 0);
+  MaybeRebuild();
+  dt_stable_ = StableStepEstimate();
+  if (h_ > dt_stable_ && !d.allow_unstable_dt)
+    throw std::runtime_error("dem.dt = " + Num(h_) + " s exceeds the stable step " +
+                             Num(dt_stable_) +
+                             " s (1/20 of the shortest contact period at 1 % overlap); lower it, "
+                             "or set dem.allow_unstable_dt = true");
 }
 
-Eigen::VectorXd DemSystem::velocity() const { return gear_ ? Eigen::VectorXd(r_[1] / h_) : r_[1]; }
+double DemSystem::StableStepEstimate() const {
+  // Contact period 2 pi sqrt(m*/Kn) at an overlap of 1 % of the smaller radius, for the
+  // stiffest explicit contact: disk–disk (if more than one disk) and disk–wall. Disk–beam
+  // contacts are solved against the beam's compliance in the compliant scheme; in the
+  // explicit schemes they are checked as walls of the beam's material.
+  double best = std::numeric_limits<double>::infinity();
+  auto consider = [&](const PairConst& pc) {
+    const double xi = 0.01 * pc.rstar * (pc.rstar < 0 ? -1 : 1);
+    const NormalOut no = kernel_->normal(pc, mc_, std::min(xi, 0.5 * kernel_->max_overlap(pc)), 0);
+    best = std::min(best, 2 * M_PI * std::sqrt(pc.mstar / no.kn) / 20);
+  };
+  const double ab =
+      (1 - scene_.beam.poisson_ratio * scene_.beam.poisson_ratio) / scene_.beam.youngs_modulus;
+  // Disks of the same kind: check the lightest disk and the stiffest material pairing.
+  int il = 0;
+  for (int i = 1; i < n_; ++i)
+    if (m_[i] < m_[il]) il = i;
+  if (n_ > 1) consider({M_PI * thick_[il] / (2 * a_[il]), r_[il] / 2, m_[il] / 2, 1.0});
+  const bool walls = scene_.dem.wall_left || scene_.dem.wall_right || scene_.dem.has_floor ||
+                     (scene_.scheme != "serial-compliant" && beam_.num_nodes() > 0);
+  if (walls) consider({M_PI * thick_[il] / (a_[il] + ab), r_[il], m_[il], 1.0});
+  return best;
+}
 
 void DemSystem::PlaceInitial(const BeamKinematics& beam0) {
-  for (int i = 0; i < num_disks(); ++i) {
-    const Disk& d = disks_[i];
+  for (int i = 0; i < n_; ++i) {
     const auto& spec = scene_.dem.disks[i];
+    if (!spec.rest_on_beam || beam_.num_nodes() == 0) continue;
     SurfacePoint sp;
-    const double px = r_[0][3 * i];
-    if (spec.rest_on_beam) {
-      // The centreline point under the disk; the disk goes on its normal.
-      PointAt(beam_, beam0, px, &sp);
-      // Equilibrium overlap: Fn_el(xi) * n_y = m g (bisection: Fn_el is increasing).
-      const double W = d.mass * g_ / std::max(sp.ny, 1e-12);
-      double lo = 0, hi = 0.5 * d.beam_law.MaxOverlap();
-      if (W > 0) {
-        if (d.beam_law.Elastic(hi) < W)
-          throw std::runtime_error(Where(i, 0) +
-                                   ": the disk's weight exceeds what the Hertz law "
-                                   "carries within its range of validity");
-        for (int it = 0; it < 200; ++it) {
-          const double mid = 0.5 * (lo + hi);
-          (d.beam_law.Elastic(mid) < W ? lo : hi) = mid;
-        }
-      }
-      const double xi = W > 0 ? 0.5 * (lo + hi) : 0.0;
-      // Place along the normal through the closest centreline point under x.
-      const double off = beam_.half_thickness + d.radius - xi;
-      r_[0][3 * i] = sp.cx + off * sp.nx;
-      r_[0][3 * i + 1] = sp.cy + off * sp.ny;
-      // Velocity of the beam surface under the disk (normally zero).
-      r_[1][3 * i + 1] = sp.w_dot;
+    PointAt(beam_, beam0, q_[0][0][i], &sp);
+    // Equilibrium overlap: Fn_el(xi) n_y = m g (bisection: Fn_el increases with xi).
+    const double ab =
+        (1 - scene_.beam.poisson_ratio * scene_.beam.poisson_ratio) / scene_.beam.youngs_modulus;
+    const PairConst pc{M_PI * thick_[i] / (a_[i] + ab), r_[i], m_[i], 1.0};
+    const double W = m_[i] * g_ / std::max(sp.ny, 1e-12);
+    double lo = 0, hi = 0.5 * kernel_->max_overlap(pc);
+    if (W > 0 && kernel_->normal(pc, mc_, hi, 0).fn_el < W)
+      throw std::runtime_error(Where(i, 0) +
+                               ": its weight exceeds what the contact law carries "
+                               "within its range of validity");
+    for (int it = 0; it < 200 && W > 0; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (kernel_->normal(pc, mc_, mid, 0).fn_el < W ? lo : hi) = mid;
     }
-    if (ClosestPoint(beam_, beam0, r_[0][3 * i], r_[0][3 * i + 1], 2 * d.radius, &sp)) {
-      const double xi = beam_.half_thickness + d.radius - sp.dist;
-      if (xi > d.radius)
-        throw std::runtime_error(Where(i, 0) + " starts inside the beam by more than its radius");
+    const double xi = W > 0 ? 0.5 * (lo + hi) : 0.0;
+    const double off = beam_.half_thickness + r_[i] - xi;
+    q_[0][0][i] = sp.cx + off * sp.nx;
+    q_[1][0][i] = sp.cy + off * sp.ny;
+    q_[1][1][i] = sp.w_dot;
+  }
+  for (int i = 0; i < n_; ++i) {
+    SurfacePoint sp;
+    if (beam_.num_nodes() > 0 &&
+        ClosestPoint(beam_, beam0, q_[0][0][i], q_[1][0][i], r_[i] + beam_.half_thickness, &sp)) {
+      const double xi = beam_.half_thickness + r_[i] - sp.dist;
+      if (xi > r_[i]) throw std::runtime_error(Where(i, 0) + " starts inside the beam");
       in_contact_[i] = xi > 0;
     }
   }
-  // Initial accelerations (Verlet) / scaled derivatives (Gear).
+  MaybeRebuild();
   Eigen::VectorXd load;
   int c;
   double mo;
-  ComputeForces(r_[0], r_[1], beam0, false, 0.0, &acc_, &load, &c, &mo);
-  if (gear_) {
-    r_[1] *= h_;
-    r_[2] = acc_ * (h_ * h_ / 2);
-    for (int k = 3; k < 6; ++k) r_[k].setZero();
-  }
+  ComputeForces(0.0, beam_.num_nodes() ? &beam0 : nullptr, false, &load, &c, &mo);
+  for (int d = 0; d < 3; ++d)
+    for (int i = 0; i < n_; ++i) {
+      const double acc = f_[d][i] * (d == 2 ? iI_[i] : im_[i]);
+      if (gear_) {
+        q_[d][1][i] *= h_;
+        q_[d][2][i] = acc * (h_ * h_ / 2);
+        for (int k = 3; k < 6; ++k) q_[d][k][i] = 0;
+      } else {
+        q_[d][2][i] = acc;
+      }
+    }
+}
+
+void DemSystem::MaybeRebuild() {
+  if (n_ == 0) return;
+  if (!nl_.NeedsRebuild(q_[0][0].data(), q_[1][0].data(), n_)) return;
+  nl_.Build(q_[0][0].data(), q_[1][0].data(), r_.data(), n_, skin_);
+  for (int i = 0; i < n_; ++i)
+    for (int k = nl_.start_[i]; k < nl_.start_[i + 1]; ++k) {
+      const int j = nl_.j_[k];
+      const double es = 1.0 / (a_[i] + a_[j]);
+      nl_.pc_[k] =
+          PairConst{M_PI * 0.5 * (thick_[i] + thick_[j]) * es, r_[i] * r_[j] / (r_[i] + r_[j]),
+                    m_[i] * m_[j] / (m_[i] + m_[j]), (b_[i] + b_[j]) * es};
+    }
+  const size_t np = nl_.j_.size();
+  pfx_.assign(np, 0);
+  pfy_.assign(np, 0);
+  pti_.assign(np, 0);
+  ptj_.assign(np, 0);
+  pfn_.assign(np, 0);
 }
 
 Eigen::VectorXd DemSystem::CurrentLoad(const BeamKinematics& beam) {
-  Eigen::VectorXd acc, load;
+  Eigen::VectorXd load;
   int c;
   double mo;
-  ComputeForces(r_[0], velocity(), beam, false, 0.0, &acc, &load, &c, &mo);
+  ComputeForces(0.0, &beam, false, &load, &c, &mo);
   return load;
 }
 
-void DemSystem::ComputeForces(const Eigen::VectorXd& X, const Eigen::VectorXd& V,
-                              const BeamKinematics& beam, bool compliant, double t,
-                              Eigen::VectorXd* acc, Eigen::VectorXd* load, int* contacts,
-                              double* max_overlap) {
-  const int n = num_disks();
-  acc->setZero(3 * n);
+void DemSystem::ComputeForces(double t, const BeamKinematics* beam, bool compliant,
+                              Eigen::VectorXd* load, int* contacts, double* max_overlap) {
   load->setZero(2 * beam_.num_nodes());
   *contacts = 0;
   *max_overlap = 0;
+  kernel_->pairs(*this, t);
+  kernel_->walls(*this, t);
+  if (beam) BeamForces(t, *beam, compliant, load, contacts, max_overlap);
+  const double vs = gear_ ? 1.0 / h_ : 1.0;
+  for (int i = 0; i < n_; ++i) {
+    f_[1][i] -= m_[i] * g_;  // gravity (SPEC §1, paper eq. 1)
+    if (kernel_->roll) {
+      // Rolling resistance (SPEC §2, paper eq. 10), capped so that it cannot reverse the spin
+      // within one step (it brings w to zero at most): no chatter at rest, no reversal.
+      const double w = q_[2][1][i] * vs;
+      if (w != 0) {
+        const double mr = mc_.mu_r * r_[i] * fn_sum_[i];
+        const double cap = std::fabs(w) / (iI_[i] * h_);
+        f_[2][i] -= std::copysign(std::min(mr, cap), w);
+      }
+    }
+  }
+}
+
+void DemSystem::BeamForces(double t, const BeamKinematics& beam, bool compliant,
+                           Eigen::VectorXd* load, int* contacts, double* max_overlap) {
   struct C {
     int disk;
     SurfacePoint sp;
-    double xi, xi_dot;
+    double xi, xi_dot, vt;
+    PairConst pc;
   };
   std::vector<C> cs;
-  for (int i = 0; i < n; ++i) {
-    const Disk& d = disks_[i];
-    (*acc)[3 * i + 1] = -g_;  // gravity (SPEC §1, paper eq. 1)
+  double top = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < beam_.num_nodes(); ++i) top = std::max(top, beam.u[2 * i]);
+  top += beam_.half_thickness;
+  const double ab =
+      (1 - scene_.beam.poisson_ratio * scene_.beam.poisson_ratio) / scene_.beam.youngs_modulus;
+  const double bb = (2 - scene_.beam.poisson_ratio) /
+                    (scene_.beam.youngs_modulus / (2 * (1 + scene_.beam.poisson_ratio)));
+  const double vs = gear_ ? 1.0 / h_ : 1.0;
+  std::fill(beam_touch_.begin(), beam_touch_.end(), 0);
+  for (int i = 0; i < n_; ++i) {
+    const double px = q_[0][0][i], py = q_[1][0][i];
+    if (py - r_[i] > top) {
+      beam_hist_[i] = 0;
+      continue;  // far above the highest point of the beam
+    }
     SurfacePoint sp;
-    if (!ClosestPoint(beam_, beam, X[3 * i], X[3 * i + 1], d.radius + beam_.half_thickness, &sp))
+    if (!ClosestPoint(beam_, beam, px, py, r_[i] + beam_.half_thickness, &sp)) continue;
+    const double xi = beam_.half_thickness + r_[i] - sp.dist;
+    if (xi <= 0) {
+      beam_hist_[i] = 0;
       continue;
-    const double xi = beam_.half_thickness + d.radius - sp.dist;
-    if (xi <= 0) continue;
-    // Approach rate: normal velocity of the beam surface minus that of the disk (SPEC §2,
-    // paper eq. 11; the normal component of w x r vanishes for a disk).
-    const double xi_dot = sp.ny * sp.w_dot - (sp.nx * V[3 * i] + sp.ny * V[3 * i + 1]);
-    cs.push_back({i, sp, xi, xi_dot});
+    }
+    const double vx = q_[0][1][i] * vs, vy = q_[1][1][i] * vs, w = q_[2][1][i] * vs;
+    // Approach rate and slip: the beam surface moves with (0, w_dot(s)) (SPEC §2, eq. 11).
+    const double xi_dot = sp.ny * sp.w_dot - (sp.nx * vx + sp.ny * vy);
+    const double vt = (-vx * sp.ny + (vy - sp.w_dot) * sp.nx) - w * r_[i];
+    // Disk–beam: R* = R_disk, m* = the disk's mass (documented choice, docs/coupling.md).
+    cs.push_back(
+        {i, sp, xi, xi_dot, vt,
+         PairConst{M_PI * thick_[i] / (a_[i] + ab), r_[i], m_[i], (b_[i] + bb) / (a_[i] + ab)}});
   }
-  std::vector<double> f(cs.size(), 0.0);
-  if (!compliant || beam_.compliance.size() == 0) {
-    for (size_t c = 0; c < cs.size(); ++c)
-      f[c] = disks_[cs[c].disk].beam_law.Force(cs[c].xi, cs[c].xi_dot);
-  } else if (!cs.empty()) {
-    // Implicit in the beam: xi_c(f) = xi_free_c - sum_d g_cd f_d, rates likewise with the
-    // integrator's velocity factor. g_cd = n_y,c n_y,d N_c^T G N_d.
-    const int m = static_cast<int>(cs.size());
-    Eigen::MatrixXd gm(m, m);
+  const int m = static_cast<int>(cs.size());
+  std::vector<double> dxi(m, 0.0);
+  std::vector<NormalOut> no(m);
+  const bool implicit = compliant && beam_.compliance.size() != 0 && m > 0;
+  Eigen::MatrixXd gm;
+  if (implicit) {
+    // The beam answers the contact forces through the FEM step's compliance:
+    // xi_c(f) = xi_free_c - sum_d g_cd f_d, rates with the velocity factor;
+    // g_cd = n_y,c n_y,d N_c^T G N_d (docs/coupling.md).
+    gm.resize(m, m);
     for (int a = 0; a < m; ++a)
       for (int b = 0; b < m; ++b) {
         double s = 0;
@@ -158,119 +500,168 @@ void DemSystem::ComputeForces(const Eigen::VectorXd& X, const Eigen::VectorXd& V
         gm(a, b) = s * cs[a].sp.ny * cs[b].sp.ny;
       }
     const double cv = beam_.velocity_factor;
-    auto residual = [&](const Eigen::VectorXd& F, Eigen::VectorXd* r, Eigen::MatrixXd* J) {
-      Eigen::VectorXd dxi = gm * F;
+    auto eval = [&](const Eigen::VectorXd& F, Eigen::VectorXd* r, Eigen::MatrixXd* J) {
+      const Eigen::VectorXd d = gm * F;
       r->resize(m);
       J->setIdentity(m, m);
       for (int a = 0; a < m; ++a) {
-        const Hertz2D& law = disks_[cs[a].disk].beam_law;
-        const double xi = cs[a].xi - dxi[a];
-        const double xd = cs[a].xi_dot - cv * dxi[a];
-        double fa = 0, dfdxi = 0, dfdxd = 0;
+        const double xi = cs[a].xi - d[a], xd = cs[a].xi_dot - cv * d[a];
+        double fa = 0, slope = 0;
         if (xi > 0) {
-          fa = law.Force(xi, xd);
-          if (fa > 0 || law.attraction) {
-            dfdxi = law.Stiffness(xi);
-            dfdxd = law.Damping(xi);
-          }
+          const NormalOut o = kernel_->normal(cs[a].pc, mc_, xi, xd);
+          fa = o.fn;
+          if (fa > 0 || mc_.attraction) slope = o.kn + cv * o.cn;
         }
         (*r)[a] = F[a] - fa;
-        J->row(a) += (dfdxi + cv * dfdxd) * gm.row(a);
+        J->row(a) += slope * gm.row(a);
       }
     };
+    Eigen::VectorXd F = Eigen::VectorXd::Zero(m), res;
+    Eigen::MatrixXd J;
     if (m == 1) {
-      // Scalar: r(F) is strictly increasing, root in [0, F_trial]: safeguarded Newton.
-      Eigen::VectorXd F(1), r;
-      Eigen::MatrixXd J;
-      double lo = 0, hi = disks_[cs[0].disk].beam_law.Force(cs[0].xi, cs[0].xi_dot);
-      F[0] = 0;
-      residual(F, &r, &J);
-      if (r[0] < 0) {
+      // Scalar: the residual increases strictly with F; root in [0, F_trial].
+      double lo = 0, hi = kernel_->normal(cs[0].pc, mc_, cs[0].xi, cs[0].xi_dot).fn;
+      eval(F, &res, &J);
+      if (res[0] < 0) {
         F[0] = hi;
         for (int it = 0; it < 200; ++it) {
-          residual(F, &r, &J);
-          if (r[0] > 0)
-            hi = F[0];
-          else
-            lo = F[0];
-          double Fn = F[0] - r[0] / J(0, 0);
+          eval(F, &res, &J);
+          (res[0] > 0 ? hi : lo) = F[0];
+          double Fn = F[0] - res[0] / J(0, 0);
           if (!(Fn > lo && Fn < hi)) Fn = 0.5 * (lo + hi);
-          if (std::fabs(Fn - F[0]) <= 1e-14 * std::fabs(Fn) || hi - lo <= 1e-15 * hi) {
-            F[0] = Fn;
-            break;
-          }
+          const bool done = std::fabs(Fn - F[0]) <= 1e-14 * std::fabs(Fn) || hi - lo <= 1e-15 * hi;
           F[0] = Fn;
+          if (done) break;
         }
-      } else {
-        F[0] = 0;
       }
-      f[0] = F[0];
     } else {
-      Eigen::VectorXd F = Eigen::VectorXd::Zero(m), r;
-      Eigen::MatrixXd J;
       bool ok = false;
       for (int it = 0; it < 100 && !ok; ++it) {
-        residual(F, &r, &J);
-        Eigen::VectorXd dF = J.partialPivLu().solve(r);
+        eval(F, &res, &J);
+        const Eigen::VectorXd dF = J.partialPivLu().solve(res);
         F = (F - dF).cwiseMax(0.0);
         ok = dF.norm() <= 1e-12 * (F.norm() + 1e-300);
       }
       if (!ok)
-        throw std::runtime_error("compliant contact solve did not converge at t = " +
-                                 std::to_string(t) + " s (" + std::to_string(m) + " contacts)");
-      for (int a = 0; a < m; ++a) f[a] = F[a];
+        throw std::runtime_error("compliant contact solve did not converge at t = " + Num(t) +
+                                 " s (" + std::to_string(m) + " disk-beam contacts)");
     }
+    const Eigen::VectorXd d = gm * F;
+    for (int a = 0; a < m; ++a) {
+      dxi[a] = d[a];
+      const double xi = cs[a].xi - d[a];
+      no[a] = xi > 0
+                  ? kernel_->normal(cs[a].pc, mc_, xi, cs[a].xi_dot - beam_.velocity_factor * d[a])
+                  : NormalOut{0, 0, 0, 0};
+      no[a].fn = F[a];  // the solved force (equal to the law at the solved overlap)
+    }
+  } else {
+    for (int a = 0; a < m; ++a) no[a] = kernel_->normal(cs[a].pc, mc_, cs[a].xi, cs[a].xi_dot);
   }
-  for (size_t c = 0; c < cs.size(); ++c) {
-    const C& k = cs[c];
-    const Disk& d = disks_[k.disk];
-    double xi = k.xi;
-    if (compliant && beam_.compliance.size() != 0) {
-      double s = 0;  // overlap actually reached with the beam's response
-      for (size_t e = 0; e < cs.size(); ++e) {
-        double ge = 0;
-        for (int i = 0; i < 4; ++i)
-          for (int j = 0; j < 4; ++j)
-            ge += k.sp.N[i] * cs[e].sp.N[j] *
-                  beam_.compliance(2 * k.sp.element + i, 2 * cs[e].sp.element + j);
-        s += ge * k.sp.ny * cs[e].sp.ny * f[e];
-      }
-      xi -= s;
-    }
-    if (xi > d.radius * scene_.dem.max_overlap_fraction || xi >= d.beam_law.MaxOverlap())
-      throw std::runtime_error("blow-up: " + Where(k.disk, t) + " overlaps the beam by " +
-                               std::to_string(xi) + " m (limit " +
-                               std::to_string(d.radius * scene_.dem.max_overlap_fraction) + " m)");
+  Reactions& re = react_;
+  re.beam_y = 0;
+  for (int a = 0; a < m; ++a) {
+    const C& k = cs[a];
+    const int i = k.disk;
+    const double xi = k.xi - dxi[a];
+    if (xi > r_[i] * scene_.dem.max_overlap_fraction || xi >= kernel_->max_overlap(k.pc))
+      throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " + Num(xi) +
+                               " m (limit " + Num(r_[i] * scene_.dem.max_overlap_fraction) + " m)");
     *max_overlap = std::max(*max_overlap, xi);
-    if (f[c] > 0 || xi > 0) ++*contacts;
-    // Force on the disk along n; reaction on the beam, vertical component, as consistent
-    // nodal loads with the Hermite shape functions (SPEC §2). The horizontal component has
-    // no beam DOF to go to (no axial DOF) and is taken by the supports.
-    (*acc)[3 * k.disk] += f[c] * k.sp.nx / d.mass;
-    (*acc)[3 * k.disk + 1] += f[c] * k.sp.ny / d.mass;
-    const double fy = -f[c] * k.sp.ny;
-    for (int i = 0; i < 4; ++i) (*load)[2 * k.sp.element + i] += fy * k.sp.N[i];
+    if (no[a].fn > 0 || xi > 0) {
+      ++*contacts;
+      beam_touch_[i] = 1;
+    }
+    // Tangential force with the (solved) normal force, explicit (docs/coupling.md).
+    const double ft =
+        kernel_->tangential(k.pc, mc_, no[a], std::max(xi, 0.0), k.vt, h_, &beam_hist_[i]);
+    const double fx = no[a].fn * k.sp.nx - ft * k.sp.ny, fy = no[a].fn * k.sp.ny + ft * k.sp.nx;
+    f_[0][i] += fx;
+    f_[1][i] += fy;
+    f_[2][i] -= r_[i] * ft;
+    if (kernel_->roll) fn_sum_[i] += std::fabs(no[a].fn);
+    // Reaction on the beam: its vertical component as consistent nodal loads (Hermite shape
+    // functions, SPEC §2); the horizontal one has no beam DOF and goes to the supports.
+    for (int q = 0; q < 4; ++q) (*load)[2 * k.sp.element + q] -= fy * k.sp.N[q];
+    re.beam_y -= fy;
   }
 }
 
-void DemSystem::StepVerlet(double t, const BeamKinematics& beam, bool compliant,
-                           Eigen::VectorXd* load, int* contacts, double* max_overlap) {
-  r_[0] += h_ * r_[1] + (0.5 * h_ * h_) * acc_;
-  Eigen::VectorXd vpred = r_[1] + h_ * acc_, acc;
-  ComputeForces(r_[0], vpred, beam, compliant, t, &acc, load, contacts, max_overlap);
-  r_[1] += (0.5 * h_) * (acc_ + acc);
-  acc_ = acc;
+void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen::VectorXd* load,
+                     int* contacts, double* max_overlap) {
+  const int n = n_;
+  const int th = scene_.dem.threads;
+  if (gear_) {
+    // Predictor: Taylor series in the scaled derivatives (Pascal triangle).
+#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
+    for (int i = 0; i < n; ++i)
+      for (int d = 0; d < 3; ++d) {
+        double r0 = q_[d][0][i], r1 = q_[d][1][i], r2 = q_[d][2][i], r3 = q_[d][3][i],
+               r4 = q_[d][4][i], r5 = q_[d][5][i];
+        r0 += r1 + r2 + r3 + r4 + r5;
+        r1 += 2 * r2 + 3 * r3 + 4 * r4 + 5 * r5;
+        r2 += 3 * r3 + 6 * r4 + 10 * r5;
+        r3 += 4 * r4 + 10 * r5;
+        r4 += 5 * r5;
+        q_[d][0][i] = r0, q_[d][1][i] = r1, q_[d][2][i] = r2, q_[d][3][i] = r3, q_[d][4][i] = r4;
+      }
+    MaybeRebuild();
+    ComputeForces(t, beam, compliant, load, contacts, max_overlap);
+    const double s = 0.5 * h_ * h_;
+#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
+    for (int i = 0; i < n; ++i)
+      for (int d = 0; d < 3; ++d) {
+        const double corr = f_[d][i] * (d == 2 ? iI_[i] : im_[i]) * s - q_[d][2][i];
+        for (int k = 0; k < 6; ++k) q_[d][k][i] += kGear[k] * corr;
+      }
+  } else {
+    // Velocity Verlet; velocity-dependent forces see the predicted velocity v + a h.
+    const double hh = 0.5 * h_ * h_;
+#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
+    for (int i = 0; i < n; ++i)
+      for (int d = 0; d < 3; ++d) {
+        q_[d][0][i] += h_ * q_[d][1][i] + hh * q_[d][2][i];
+        q_[d][3][i] = q_[d][1][i];  // keep v_n
+        q_[d][1][i] += h_ * q_[d][2][i];
+      }
+    MaybeRebuild();
+    ComputeForces(t, beam, compliant, load, contacts, max_overlap);
+#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
+    for (int i = 0; i < n; ++i)
+      for (int d = 0; d < 3; ++d) {
+        const double a = f_[d][i] * (d == 2 ? iI_[i] : im_[i]);
+        q_[d][1][i] = q_[d][3][i] + 0.5 * h_ * (q_[d][2][i] + a);
+        q_[d][2][i] = a;
+      }
+  }
+  ++steps_;
+  CheckState(t);
 }
 
-void DemSystem::StepGear(double t, const BeamKinematics& beam, bool compliant,
-                         Eigen::VectorXd* load, int* contacts, double* max_overlap) {
-  // Predictor: Taylor series in the scaled derivatives (Pascal triangle).
-  for (int k = 0; k < 5; ++k)
-    for (int j = 5; j > k; --j) r_[j - 1] += r_[j];
-  Eigen::VectorXd acc;
-  ComputeForces(r_[0], r_[1] / h_, beam, compliant, t, &acc, load, contacts, max_overlap);
-  const Eigen::VectorXd corr = acc * (0.5 * h_ * h_) - r_[2];
-  for (int k = 0; k < 6; ++k) r_[k] += kGear[k] * corr;
+void DemSystem::CheckState(double t) {
+  for (int i = 0; i < n_; ++i)
+    for (int d = 0; d < 3; ++d)
+      if (!std::isfinite(q_[d][0][i]) || !std::isfinite(q_[d][1][i]))
+        throw std::runtime_error("blow-up: non-finite state of " + Where(i, t));
+  if (steps_ % 256 != 0) return;
+  // A jump of the kinetic energy by 100x over 256 steps, above the energy scale of a fall of
+  // one radius under gravity, is a blow-up.
+  const double ke = KineticEnergy();
+  double scale = 0;
+  for (int i = 0; i < n_; ++i) scale += m_[i] * std::max(g_, 1.0) * r_[i];
+  if (ke_check_ >= 0 && ke > 100 * ke_check_ && ke > scale)
+    throw std::runtime_error("blow-up: kinetic energy jumped from " + Num(ke_check_) + " J to " +
+                             Num(ke) + " J by t = " + Num(t) + " s");
+  ke_check_ = ke;
+}
+
+double DemSystem::KineticEnergy() const {
+  double e = 0;
+  for (int i = 0; i < n_; ++i) {
+    const double vx = velocity(0, i), vy = velocity(1, i), w = velocity(2, i);
+    e += 0.5 * m_[i] * (vx * vx + vy * vy) + 0.5 / iI_[i] * w * w;
+  }
+  return e;
 }
 
 WindowResult DemSystem::Window(double t_start, const BeamWindow& bw) {
@@ -278,7 +669,8 @@ WindowResult DemSystem::Window(double t_start, const BeamWindow& bw) {
   res.load = Eigen::VectorXd::Zero(2 * beam_.num_nodes());
   Eigen::VectorXd load;
   BeamKinematics k;
-  for (int j = 1; j <= substeps_; ++j) {
+  const int ns = scene_.substeps;
+  for (int j = 1; j <= ns; ++j) {
     const double tau = j * h_, t = t_start + tau;
     const bool compliant = bw.compliant;
     if (compliant) {
@@ -289,36 +681,29 @@ WindowResult DemSystem::Window(double t_start, const BeamWindow& bw) {
     }
     int c = 0;
     double mo = 0;
-    if (gear_)
-      StepGear(t, k, compliant, &load, &c, &mo);
-    else
-      StepVerlet(t, k, compliant, &load, &c, &mo);
+    Step(t, &k, compliant, &load, &c, &mo);
     res.load += load;
     res.max_overlap = std::max(res.max_overlap, mo);
     res.beam_contacts = c;
-    CheckFinite(t);
-    // Contact events, at DEM-step resolution.
-    for (int i = 0; i < num_disks(); ++i) {
-      SurfacePoint sp;
-      bool now = false;
-      if (ClosestPoint(beam_, k, r_[0][3 * i], r_[0][3 * i + 1], disks_[i].radius, &sp))
-        now = beam_.half_thickness + disks_[i].radius - sp.dist > 0;
-      if (compliant && c == 0) now = false;
+    // Lift-off and touch-down events, at DEM-step resolution (contact flags set by the
+    // beam-contact pass of this step).
+    for (int i = 0; i < n_; ++i) {
+      const bool now = beam_touch_[i] != 0;
       if (now != static_cast<bool>(in_contact_[i])) {
         events_.push_back({t, now ? 2 : 1, i});
         in_contact_[i] = now;
       }
     }
   }
-  res.load /= substeps_;
+  res.load /= ns;
   return res;
 }
 
-void DemSystem::CheckFinite(double t) const {
-  for (int i = 0; i < num_disks(); ++i)
-    for (int k = 0; k < 3; ++k)
-      if (!std::isfinite(r_[0][3 * i + k]) || !std::isfinite(r_[1][3 * i + k]))
-        throw std::runtime_error("blow-up: non-finite state of " + Where(i, t));
+void DemSystem::Advance(double t_start, int n) {
+  Eigen::VectorXd load;
+  int c;
+  double mo;
+  for (int j = 1; j <= n; ++j) Step(t_start + j * h_, nullptr, false, &load, &c, &mo);
 }
 
 std::vector<ContactEvent> DemSystem::TakeEvents() {

@@ -1,8 +1,10 @@
 #pragma once
-/// The discrete-element system: disks, their contact with the beam, time integration.
-/// Built so that disk–disk and wall contacts (granular layers) add force terms in
-/// ComputeForces() without changing the integrators or the coupling.
+/// The discrete-element system (SPEC §1, §2, §4): disks, their contacts with each other, the
+/// rigid walls and floor, and the beam; Gear 5th-order predictor–corrector or velocity Verlet
+/// for translation and rotation. The contact-model combination is resolved once at
+/// construction into one force-loop instantiation (no per-contact branches on model choice).
 #include <Eigen/Dense>
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -10,13 +12,10 @@
 #include "common/scene.hpp"
 #include "dem_node/beam_surface.hpp"
 #include "dem_node/contact.hpp"
+#include "dem_node/contact_models.hpp"
+#include "dem_node/neighbor.hpp"
 
 namespace gleb::dem {
-
-struct Disk {
-  double radius, thickness, mass, inertia;
-  Hertz2D beam_law;  ///< disk–beam normal law (m* = the disk's mass: documented choice)
-};
 
 struct ContactEvent {
   double time;
@@ -28,68 +27,105 @@ struct ContactEvent {
 struct WindowResult {
   Eigen::VectorXd load;  ///< window-averaged nodal load on the beam, full DOFs
   int beam_contacts = 0;
-  double max_overlap = 0;
+  double max_overlap = 0;  ///< largest disk–beam overlap in the window (m)
 };
 
-/// Beam as seen during a window: explicit schemes use the start state extrapolated with its
+/// Beam as seen during a window: explicit schemes use the start state carried on with its
 /// velocity; the compliant scheme uses the FEM's free prediction at the window's end plus the
-/// compliance (SPEC reconstruction, docs/coupling.md).
+/// compliance (docs/coupling.md).
 struct BeamWindow {
-  BeamKinematics start;  ///< state at t_s
+  BeamKinematics start;
   bool compliant = false;
-  BeamKinematics free_end;  ///< compliant: state at t_{s+1} without contact load
+  BeamKinematics free_end;
+};
+
+/// Forces the rigid boundaries and the beam took in the last step (N, on the boundary).
+struct Reactions {
+  double left_x = 0, left_y = 0, right_x = 0, right_y = 0, floor_x = 0, floor_y = 0;
+  double beam_y = 0;
 };
 
 class DemSystem {
  public:
+  /// `beam` may have no nodes: a DEM-only system (walls and floor only).
   DemSystem(const Scene& scene, BeamGeometry beam);
-  /// Places disks with rest_on_beam on the initial beam surface with the overlap that carries
-  /// their weight; checks that no disk starts inside the beam beyond the law's validity.
-  void PlaceInitial(const BeamKinematics& beam0);
-  /// Contact load on the beam at the current state and the given beam kinematics (no time
-  /// integration): the load at t = 0 that the FEM needs for its initial acceleration.
-  Eigen::VectorXd CurrentLoad(const BeamKinematics& beam);
-  /// Advances t_s -> t_s + n h. Throws std::runtime_error on blow-up, naming disk and time.
-  WindowResult Window(double t_start, const BeamWindow& beam);
+  ~DemSystem();
 
-  /// The FEM's step compliance can arrive after the geometry (the FEM factors once it has
-  /// the DEM's load at t = 0).
+  /// Places disks with rest_on_beam on the initial beam surface with the overlap that carries
+  /// their weight; sets initial accelerations. Call once before stepping.
+  void PlaceInitial(const BeamKinematics& beam0);
+  /// Contact load on the beam at the current state (no time integration): the load at t = 0.
+  Eigen::VectorXd CurrentLoad(const BeamKinematics& beam);
+  /// Advances one window of n = scene.substeps DEM steps from t_start. Throws
+  /// std::runtime_error on blow-up, naming the particle or contact and the time.
+  WindowResult Window(double t_start, const BeamWindow& beam);
+  /// DEM-only stepping (no beam): n steps from t_start.
+  void Advance(double t_start, int n);
+
+  int num_disks() const { return n_; }
+  const std::vector<double>& x() const { return q_[0][0]; }
+  const std::vector<double>& y() const { return q_[1][0]; }
+  const std::vector<double>& phi() const { return q_[2][0]; }
+  /// Velocity of DOF d (0 x, 1 y, 2 rotation) of disk i.
+  double velocity(int d, int i) const { return gear_ ? q_[d][1][i] / h_ : q_[d][1][i]; }
+  double mass(int i) const { return m_[i]; }
+  double radius(int i) const { return r_[i]; }
+  double KineticEnergy() const;
+  const Reactions& reactions() const { return react_; }
+  /// The computed stable DEM step (s): contact period / 20 at 1 % overlap, smallest pair.
+  double StableStep() const { return dt_stable_; }
+  const NeighborList& neighbors() const { return nl_; }
+
+  std::vector<ContactEvent> TakeEvents();
   void SetCompliance(Eigen::MatrixXd G, double velocity_factor) {
     beam_.compliance = std::move(G);
     beam_.velocity_factor = velocity_factor;
   }
   bool has_compliance() const { return beam_.compliance.size() > 0; }
-  int num_disks() const { return static_cast<int>(disks_.size()); }
-  const Eigen::VectorXd& x() const { return r_[0]; }  ///< [x0, y0, phi0, x1, ...]
-  Eigen::VectorXd velocity() const;                   ///< same layout
-  /// Events since the last call.
-  std::vector<ContactEvent> TakeEvents();
+
+  /// The force loop of one model combination (defined in dem.cpp).
+  struct Kernel;
 
  private:
-  /// Forces on the disks at positions X, velocities V; the nodal load on the beam goes to
-  /// `load`. Beam kinematics fixed (explicit) or answering with the compliance (compliant).
-  void ComputeForces(const Eigen::VectorXd& X, const Eigen::VectorXd& V, const BeamKinematics& beam,
-                     bool compliant, double t, Eigen::VectorXd* acc, Eigen::VectorXd* load,
+  void ComputeForces(double t, const BeamKinematics* beam, bool compliant, Eigen::VectorXd* load,
                      int* contacts, double* max_overlap);
-  void StepVerlet(double t, const BeamKinematics& beam, bool compliant, Eigen::VectorXd* load,
+  void BeamForces(double t, const BeamKinematics& beam, bool compliant, Eigen::VectorXd* load,
                   int* contacts, double* max_overlap);
-  void StepGear(double t, const BeamKinematics& beam, bool compliant, Eigen::VectorXd* load,
-                int* contacts, double* max_overlap);
-  void CheckFinite(double t) const;
+  void Step(double t, const BeamKinematics* beam, bool compliant, Eigen::VectorXd* load,
+            int* contacts, double* max_overlap);
+  void MaybeRebuild();
+  void CheckState(double t);
+  double StableStepEstimate() const;
 
   const Scene& scene_;
   BeamGeometry beam_;
-  std::vector<Disk> disks_;
+  int n_ = 0;
   double h_;
-  int substeps_;
   bool gear_;
   double g_;
-  // r_[0] positions, r_[1] velocities (Verlet) or scaled derivatives r_k = h^k/k! d^k x/dt^k
-  // (Gear); acc_ accelerations (Verlet).
-  Eigen::VectorXd r_[6];
-  Eigen::VectorXd acc_;
-  std::vector<char> in_contact_;
+  ModelConst mc_;
+  double skin_;
+  // Per disk.
+  std::vector<double> r_, m_, im_, iI_, thick_, a_ /* (1-nu^2)/E */, b_ /* (2-nu)/G */;
+  // q_[d][k][i]: DOF d (x, y, phi), derivative k: Verlet k = 0 value, 1 rate, 2 acceleration;
+  // Gear: scaled derivatives r_k = h^k / k! d^k q / dt^k.
+  std::array<std::array<std::vector<double>, 6>, 3> q_;
+  std::array<std::vector<double>, 3> f_;  ///< force x, y, torque
+  std::vector<double> fn_sum_;            ///< sum of |Fn| per disk (rolling resistance)
+  // Pair forces (on i) of the neighbour list, gathered per particle in a fixed order.
+  std::vector<double> pfx_, pfy_, pti_, ptj_, pfn_;
+  NeighborList nl_;
+  std::unique_ptr<Kernel> kernel_;
+  // Walls (left, right, floor): tangential history per disk.
+  std::array<std::vector<double>, 3> wall_hist_;
+  std::vector<double> wall_force_;
+  std::vector<double> beam_hist_;
+  std::vector<char> in_contact_, beam_touch_;
   std::vector<ContactEvent> events_;
+  Reactions react_;
+  double dt_stable_ = 0;
+  double ke_check_ = -1;
+  int64_t steps_ = 0;
 };
 
 }  // namespace gleb::dem

@@ -207,15 +207,13 @@ class DemNode {
     d->run_id = s_.run_id;
     const int n = dem_->num_disks();
     d->num_disks = n;
-    const Eigen::VectorXd& X = dem_->x();
-    const Eigen::VectorXd V = dem_->velocity();
     for (int i = 0; i < n; ++i) {
-      d->x.push_back(X[3 * i]);
-      d->y.push_back(X[3 * i + 1]);
-      d->phi.push_back(X[3 * i + 2]);
-      d->vx.push_back(V[3 * i]);
-      d->vy.push_back(V[3 * i + 1]);
-      d->omega.push_back(V[3 * i + 2]);
+      d->x.push_back(dem_->x()[i]);
+      d->y.push_back(dem_->y()[i]);
+      d->phi.push_back(dem_->phi()[i]);
+      d->vx.push_back(dem_->velocity(0, i));
+      d->vy.push_back(dem_->velocity(1, i));
+      d->omega.push_back(dem_->velocity(2, i));
     }
     d->max_overlap = max_overlap_;
     d->num_beam_contacts = contacts_;

@@ -80,7 +80,7 @@ double Restitution(const std::string& integrator, double dt, bool attraction = f
   for (int k = 0; k < 1000000; ++k) {
     WindowResult r = dem.Window(k * dt, bw);
     if (r.beam_contacts > 0) touched = true;
-    if (touched && r.beam_contacts == 0) return dem.velocity()[1] / v0;
+    if (touched && r.beam_contacts == 0) return dem.velocity(1, 0) / v0;
   }
   return NAN;
 }

@@ -1,0 +1,141 @@
+#pragma once
+/// Contact sub-models (SPEC §2), composed per scene and resolved once at start (LAMMPS
+/// GRANULAR style): the force loop is a template over <Normal, Tangential, Rolling>, so a
+/// scene pays for no term it does not use.
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "dem_node/contact.hpp"
+
+namespace gleb::dem {
+
+/// What a contact needs of the two bodies, computed per contact (cheap) or per body type.
+struct PairConst {
+  double k0;        ///< Hertz: pi E* h (N/m);  linear: unused
+  double rstar;     ///< effective radius (m)
+  double mstar;     ///< effective mass (kg)
+  double e_over_g;  ///< E*/G* (Mindlin cut-off delta_max = mu xi E*/(4 G*))
+};
+
+/// Shared model constants of a scene.
+struct ModelConst {
+  double zeta = 0;  ///< damping ratio from the restitution coefficient
+  double mu = 0;    ///< sliding friction
+  double mu_r = 0;  ///< rolling friction
+  bool attraction = false;
+  // linear spring–dashpot: kn = m* (pi^2 + ln^2 e) / tc^2, cn = -2 m* ln(e) / tc
+  double tc = 0;  ///< contact time (s)
+  double ln_e = 0;
+  double kt_ratio = 2.0 / 7.0;
+};
+
+struct NormalOut {
+  double fn_el;  ///< elastic part (N)
+  double fn;     ///< total, clamped >= 0 unless attraction (N)
+  double kn;     ///< tangent stiffness (N/m)
+  double cn;     ///< dashpot coefficient used (N s/m)
+};
+
+/// 2D Hertz (Gerl & Zippelius as simplified in the paper), SPEC §2.
+struct HertzNormal {
+  static constexpr const char* kName = "hertz2d";
+  static NormalOut Eval(const PairConst& p, const ModelConst& m, double xi, double xi_dot) {
+    const double iL = 1.0 / std::log(4.0 * p.rstar / xi);
+    const double fel = p.k0 * xi * iL;
+    const double kn = p.k0 * iL * (1.0 + iL);
+    const double cn = 2.0 * m.zeta * std::sqrt(p.mstar * kn);
+    double fn = fel + cn * xi_dot;
+    if (!m.attraction && fn < 0) fn = 0;
+    return {fel, fn, kn, cn};
+  }
+  static double MaxOverlap(const PairConst& p) { return 4.0 * p.rstar / M_E; }
+};
+
+/// Linear spring–dashpot (Cundall & Strack 1979), stiffness and damping from e_n and a contact
+/// time, so that the restitution is exactly e_n (with attraction allowed).
+struct LinearNormal {
+  static constexpr const char* kName = "linear";
+  static NormalOut Eval(const PairConst& p, const ModelConst& m, double xi, double xi_dot) {
+    const double kn = p.mstar * (M_PI * M_PI + m.ln_e * m.ln_e) / (m.tc * m.tc);
+    const double cn = -2.0 * p.mstar * m.ln_e / m.tc;
+    const double fel = kn * xi;
+    double fn = fel + cn * xi_dot;
+    if (!m.attraction && fn < 0) fn = 0;
+    return {fel, fn, kn, cn};
+  }
+  static double MaxOverlap(const PairConst& p) { return p.rstar; }
+};
+
+/// No tangential force.
+struct NoTangential {
+  static constexpr const char* kName = "none";
+  static constexpr bool kHistory = false;
+  static double Eval(const PairConst&, const ModelConst&, const NormalOut&, double, double, double,
+                     double*) {
+    return 0.0;
+  }
+};
+
+/// Simplified Mindlin–Deresiewicz with cut-off (SPEC §2): delta is the accumulated tangential
+/// displacement (history); sticking: Ft = -(Ft_el sign(delta) + c_t v_t), c_t = 2 zeta
+/// sqrt(m* Kt), |Ft| <= mu Fn; sliding (|delta| >= delta_max): |Ft| = mu Fn against the slip
+/// velocity, no damping, delta held at delta_max. Returns Ft along t.
+struct MindlinTangential {
+  static constexpr const char* kName = "mindlin";
+  static constexpr bool kHistory = true;
+  static double Eval(const PairConst& p, const ModelConst& m, const NormalOut& n, double xi,
+                     double vt, double dt, double* delta) {
+    const double dmax = m.mu * xi * p.e_over_g * 0.25;
+    if (!(dmax > 0) || n.fn <= 0) {
+      *delta = 0;
+      return 0.0;
+    }
+    double d = *delta + vt * dt;
+    const double ad = std::fabs(d);
+    const double limit = m.mu * n.fn;
+    if (ad < dmax) {
+      const double idmax = 1.0 / dmax;
+      const double s = 1.0 - ad * idmax, rs = std::sqrt(s);
+      const double ftel = m.mu * n.fn_el * (1.0 - s * rs);
+      const double kt = 1.5 * m.mu * n.fn_el * idmax * rs;
+      double ft = -(std::copysign(ftel, d) + 2.0 * m.zeta * std::sqrt(p.mstar * kt) * vt);
+      if (std::fabs(ft) > limit) ft = std::copysign(limit, ft);
+      *delta = d;
+      return ft;
+    }
+    *delta = std::copysign(dmax, d);
+    return vt != 0 ? -std::copysign(limit, vt) : -std::copysign(limit, d);
+  }
+};
+
+/// Linear tangential spring kt = kt_ratio kn with a dashpot and the Coulomb cut-off.
+struct LinearTangential {
+  static constexpr const char* kName = "linear";
+  static constexpr bool kHistory = true;
+  static double Eval(const PairConst& p, const ModelConst& m, const NormalOut& n, double, double vt,
+                     double dt, double* delta) {
+    const double kt = m.kt_ratio * n.kn;
+    const double limit = m.mu * n.fn;
+    double d = *delta + vt * dt;
+    double ft = -kt * d - 2.0 * m.zeta * std::sqrt(p.mstar * kt) * vt;
+    if (std::fabs(ft) > limit) {  // slide: hold the spring at the cut-off
+      ft = vt != 0 ? -std::copysign(limit, vt) : std::copysign(limit, ft);
+      d = kt > 0 ? -ft / kt : 0;
+    }
+    *delta = d;
+    return ft;
+  }
+};
+
+/// Registry of sub-models: name and one-line description, per family.
+struct ModelEntry {
+  const char* name;
+  const char* description;
+};
+const std::vector<ModelEntry>& NormalModels();
+const std::vector<ModelEntry>& TangentialModels();
+const std::vector<ModelEntry>& RollingModels();
+
+}  // namespace gleb::dem

@@ -1,0 +1,89 @@
+#include "dem_node/neighbor.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gleb::dem {
+
+bool NeighborList::NeedsRebuild(const double* x, const double* y, int n) const {
+  if (static_cast<int>(x0_.size()) != n) return true;
+  const double lim = 0.25 * skin_ * skin_;
+  for (int i = 0; i < n; ++i) {
+    const double dx = x[i] - x0_[i], dy = y[i] - y0_[i];
+    if (dx * dx + dy * dy > lim) return true;
+  }
+  return false;
+}
+
+void NeighborList::Build(const double* x, const double* y, const double* r, int n, double skin) {
+  ++builds_;
+  skin_ = skin;
+  double rmax = 0, xmin = x[0], xmax = x[0], ymin = y[0], ymax = y[0];
+  for (int i = 0; i < n; ++i) {
+    rmax = std::max(rmax, r[i]);
+    xmin = std::min(xmin, x[i]);
+    xmax = std::max(xmax, x[i]);
+    ymin = std::min(ymin, y[i]);
+    ymax = std::max(ymax, y[i]);
+  }
+  const double cs = 2 * rmax + skin;
+  const int nx = std::max(1, static_cast<int>((xmax - xmin) / cs) + 1);
+  const int ny = std::max(1, static_cast<int>((ymax - ymin) / cs) + 1);
+  cell_head_.assign(static_cast<size_t>(nx) * ny, -1);
+  cell_next_.assign(n, -1);
+  std::vector<int> cell(n);
+  // Insert in decreasing index so each cell's chain runs in increasing index (determinism).
+  for (int i = n - 1; i >= 0; --i) {
+    const int cx = std::min(nx - 1, static_cast<int>((x[i] - xmin) / cs));
+    const int cy = std::min(ny - 1, static_cast<int>((y[i] - ymin) / cs));
+    cell[i] = cy * nx + cx;
+    cell_next_[i] = cell_head_[cell[i]];
+    cell_head_[cell[i]] = i;
+  }
+  std::vector<int> start(n + 1, 0), jj;
+  std::vector<double> hist;
+  jj.reserve(j_.size() + 16);
+  hist.reserve(j_.size() + 16);
+  std::vector<int> cand;
+  for (int i = 0; i < n; ++i) {
+    start[i] = static_cast<int>(jj.size());
+    const int cx = cell[i] % nx, cy = cell[i] / nx;
+    cand.clear();
+    for (int oy = -1; oy <= 1; ++oy)
+      for (int ox = -1; ox <= 1; ++ox) {
+        const int ax = cx + ox, ay = cy + oy;
+        if (ax < 0 || ay < 0 || ax >= nx || ay >= ny) continue;
+        for (int j = cell_head_[ay * nx + ax]; j >= 0; j = cell_next_[j]) {
+          if (j <= i) continue;
+          const double dx = x[i] - x[j], dy = y[i] - y[j], c = r[i] + r[j] + skin;
+          if (dx * dx + dy * dy < c * c) cand.push_back(j);
+        }
+      }
+    std::sort(cand.begin(), cand.end());
+    // Carry history over from the old list (both sorted by j).
+    int k = (i < static_cast<int>(start_.size()) - 1) ? start_[i] : 0;
+    const int kend = (i < static_cast<int>(start_.size()) - 1) ? start_[i + 1] : 0;
+    for (int j : cand) {
+      while (k < kend && j_[k] < j) ++k;
+      jj.push_back(j);
+      hist.push_back(k < kend && j_[k] == j ? hist_[k] : 0.0);
+    }
+  }
+  start[n] = static_cast<int>(jj.size());
+  start_.swap(start);
+  j_.swap(jj);
+  hist_.swap(hist);
+  pc_.resize(j_.size());
+  // Transposed index.
+  tstart_.assign(n + 1, 0);
+  for (int j : j_) ++tstart_[j + 1];
+  for (int i = 0; i < n; ++i) tstart_[i + 1] += tstart_[i];
+  tpair_.assign(j_.size(), 0);
+  std::vector<int> fill(tstart_.begin(), tstart_.end() - 1);
+  for (int i = 0; i < n; ++i)
+    for (int k = start_[i]; k < start_[i + 1]; ++k) tpair_[fill[j_[k]]++] = k;
+  x0_.assign(x, x + n);
+  y0_.assign(y, y + n);
+}
+
+}  // namespace gleb::dem

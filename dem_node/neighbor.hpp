@@ -1,0 +1,37 @@
+#pragma once
+/// Verlet neighbour list with a skin, built from a cell list in O(N) (half list: j > i),
+/// stored CSR with per-pair contact history that survives rebuilds (SPEC §2: the accumulated
+/// tangential displacement lives as long as the contact) and a transposed index so that
+/// forces can be gathered per particle in a fixed order (bitwise independent of threads).
+#include <cstdint>
+#include <vector>
+
+#include "dem_node/contact_models.hpp"
+
+namespace gleb::dem {
+
+class NeighborList {
+ public:
+  /// Rebuilds the list for particles within r_i + r_j + skin; carries history over.
+  void Build(const double* x, const double* y, const double* r, int n, double skin);
+  /// True when some particle moved more than skin/2 since the last build.
+  bool NeedsRebuild(const double* x, const double* y, int n) const;
+
+  int num_pairs() const { return static_cast<int>(j_.size()); }
+  int64_t builds() const { return builds_; }
+
+  std::vector<int> start_;     ///< CSR start per particle (size n + 1)
+  std::vector<int> j_;         ///< second particle of each pair, increasing per i
+  std::vector<double> hist_;   ///< tangential displacement per pair (m)
+  std::vector<PairConst> pc_;  ///< pair constants (filled by the owner after Build)
+  std::vector<int> tstart_;    ///< transposed CSR: pairs where a particle is j
+  std::vector<int> tpair_;
+
+ private:
+  std::vector<double> x0_, y0_;
+  double skin_ = 0;
+  int64_t builds_ = 0;
+  std::vector<int> cell_head_, cell_next_;
+};
+
+}  // namespace gleb::dem
