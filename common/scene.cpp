@@ -255,7 +255,11 @@ Scene ParseScene(const std::string& text, const std::string& path) {
   {  // [beam]
     Tab r(SubTable(top, "beam", path, true), "beam", path);
     BeamSpec& b = s.beam;
-    b.implementation = r.Str("implementation", "galerkin-newmark", {"galerkin-newmark"});
+    b.implementation = r.Str("implementation", "galerkin-newmark",
+                             {"galerkin-newmark", "newmark-average", "generalized-alpha",
+                              "central-difference", "modal"});
+    b.rho_infinity = r.Num("rho_infinity", 0.8, 0.0, 1.0, "");
+    b.modes = static_cast<int>(r.Int("modes", 10, 1, 1000000));
     b.length = r.Num("length", std::nullopt, 0.0, 1e3, "m", true);
     b.thickness = r.Num("thickness", std::nullopt, 0.0, b.length, "m", true);
     b.depth = r.Num("depth", std::nullopt, 0.0, 1e3, "m", true);
@@ -263,7 +267,18 @@ Scene ParseScene(const std::string& text, const std::string& path) {
     b.density = r.Num("density", std::nullopt, 0.0, 1e6, "kg/m^3", true);
     b.youngs_modulus = r.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
     b.poisson_ratio = r.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
-    b.boundary = r.Str("boundary", "clamped-clamped", {"clamped-clamped"});
+    b.boundary = r.Str("boundary", "clamped-clamped",
+                       {"clamped-clamped", "pinned-pinned", "cantilever", "springs"});
+    if (b.boundary == "springs") {
+      b.k_trans_left = r.Num("k_trans_left", std::nullopt, 0.0, kInf, "N/m");
+      b.k_rot_left = r.Num("k_rot_left", std::nullopt, 0.0, kInf, "N m/rad");
+      b.k_trans_right = r.Num("k_trans_right", std::nullopt, 0.0, kInf, "N/m");
+      b.k_rot_right = r.Num("k_rot_right", std::nullopt, 0.0, kInf, "N m/rad");
+    }
+    b.theory = r.Str("theory", "euler-bernoulli", {"euler-bernoulli", "timoshenko"});
+    b.shear_coefficient = r.Num("shear_coefficient", 5.0 / 6.0, 0.0, 10.0, "", true);
+    b.rayleigh_alpha = r.Num("rayleigh_alpha", 0.0, 0.0, kInf, "1/s");
+    b.rayleigh_beta = r.Num("rayleigh_beta", 0.0, 0.0, kInf, "s");
     b.gravity = r.Bool("gravity", true);
     b.initial_state = r.Str("initial_state", "straight", {"straight", "static"});
     b.initial_loads = ReadLoads(r, "initial_loads", path, b.length);

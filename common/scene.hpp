@@ -29,11 +29,18 @@ struct BeamSpec {
   double length = 0.1, thickness = 2.5e-4, depth = 2.5e-4;
   int elements = 50;
   double density = 8575.0, youngs_modulus = 103e9, poisson_ratio = 0.34;
-  std::string boundary = "clamped-clamped";
-  bool gravity = true;                     ///< beam self-weight as a uniform load
-  std::string initial_state = "straight";  ///< "straight" | "static"
-  std::vector<LoadSpec> initial_loads;     ///< constant loads defining the "static" start
-  std::vector<LoadSpec> loads;             ///< applied loads, functions of time
+  std::string boundary =
+      "clamped-clamped";  ///< clamped-clamped | pinned-pinned | cantilever | springs
+  double k_trans_left = 0, k_rot_left = 0, k_trans_right = 0, k_rot_right = 0;  ///< springs
+  std::string theory = "euler-bernoulli";  ///< euler-bernoulli | timoshenko
+  double shear_coefficient = 5.0 / 6.0;
+  double rayleigh_alpha = 0, rayleigh_beta = 0;  ///< C = alpha M + beta K
+  double rho_infinity = 0.8;                     ///< generalized-alpha
+  int modes = 10;                                ///< modal
+  bool gravity = true;                           ///< beam self-weight as a uniform load
+  std::string initial_state = "straight";        ///< "straight" | "static"
+  std::vector<LoadSpec> initial_loads;           ///< constant loads defining the "static" start
+  std::vector<LoadSpec> loads;                   ///< applied loads, functions of time
 };
 
 struct DiskSpec {

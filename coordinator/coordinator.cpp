@@ -188,7 +188,8 @@ class Coordinator {
     std::string who;
     if (!have_fem) who += "fem_node";
     if (!have_dem) who += std::string(who.empty() ? "" : ", ") + "dem_node";
-    if (!have_log) who += std::string(who.empty() ? "" : ", ") + "logger_node";
+    // The logger confirms from the others' data: blame it only when they did report.
+    if (!have_log && who.empty()) who = "logger_node";
     throw std::runtime_error(who + " did not report step " + std::to_string(k) +
                              " (t = " + std::to_string(s_.time(k)) + " s) after " +
                              std::to_string(s_.max_tries) + " tries of " +

@@ -215,6 +215,10 @@ class DemNode {
       d->vy.push_back(dem_->velocity(1, i));
       d->omega.push_back(dem_->velocity(2, i));
     }
+    const Reactions& re = dem_->reactions();
+    const double rv[7] = {re.left_x,  re.left_y,  re.right_x, re.right_y,
+                          re.floor_x, re.floor_y, re.beam_y};
+    std::copy(rv, rv + 7, d->reactions);
     d->max_overlap = max_overlap_;
     d->num_beam_contacts = contacts_;
     for (const auto& e : pending_events_) {

@@ -30,6 +30,14 @@ BeamParams Params(const BeamSpec& b) {
   p.poisson_ratio = b.poisson_ratio;
   p.elements = b.elements;
   p.boundary = b.boundary;
+  p.k_trans_left = b.k_trans_left;
+  p.k_rot_left = b.k_rot_left;
+  p.k_trans_right = b.k_trans_right;
+  p.k_rot_right = b.k_rot_right;
+  p.theory = b.theory;
+  p.shear_coefficient = b.shear_coefficient;
+  p.rayleigh_alpha = b.rayleigh_alpha;
+  p.rayleigh_beta = b.rayleigh_beta;
   return p;
 }
 
@@ -53,7 +61,10 @@ class FemNode {
   FemNode(Bus* bus, const Scene& s)
       : bus_(bus), s_(s), drops_(kNode), model_(Params(s.beam)), loads_(Loads(s.beam.loads)) {
     inbox_ = bus->Subscribe({Ch(kHeader), Ch(kStep), Ch(kContactLoad)});
-    integ_ = MakeIntegrator(s.beam.implementation);
+    IntegratorOptions opt;
+    opt.rho_infinity = s.beam.rho_infinity;
+    opt.modes = s.beam.modes;
+    integ_ = MakeIntegrator(s.beam.implementation, opt);
     gravity_ = s.beam.gravity ? model_.UniformLoad(-model_.mass_per_length() * s.gravity)
                               : Eigen::VectorXd::Zero(model_.num_full_dof());
     u0_ = Eigen::VectorXd::Zero(model_.num_full_dof());
@@ -154,7 +165,7 @@ class FemNode {
 
   void InitIntegrator(const Eigen::VectorXd& contact0) {
     const Eigen::VectorXd f0 = External(0.0) + contact0;
-    integ_->Init(model_.M(), model_.K(), s_.window, model_.ToFree(u0_),
+    integ_->Init(model_.M(), model_.C(), model_.K(), s_.window, model_.ToFree(u0_),
                  Eigen::VectorXd::Zero(model_.num_free_dof()), model_.ToFree(f0));
     FillCompliance();
     initialised_ = true;

@@ -171,6 +171,10 @@ class LoggerNode {
       series_.emplace("/dem/time", h5::Series(f, "/dem/time", 0, "s"));
       series_.emplace("/dem/num_beam_contacts", h5::Series(f, "/dem/num_beam_contacts", 0, ""));
       series_.emplace("/dem/max_overlap", h5::Series(f, "/dem/max_overlap", 0, "m"));
+      series_.emplace("/dem/reactions", h5::Series(f, "/dem/reactions", 7, "N"));
+      h5::WriteAttr(f, "/dem/reactions", "columns",
+                    std::string("left_x left_y right_x right_y floor_x floor_y beam_y: forces "
+                                "on the walls, floor and beam"));
       h5::MakeGroups(f, "/events");
       series_.emplace("/events/time", h5::Series(f, "/events/time", 0, "s"));
       series_.emplace("/events/kind", h5::Series(f, "/events/kind", 0, "1 lift-off, 2 touch-down"));
@@ -207,6 +211,7 @@ class LoggerNode {
       Append("/dem/omega", d.omega);
       Append("/dem/num_beam_contacts", static_cast<double>(d.num_beam_contacts));
       Append("/dem/max_overlap", d.max_overlap);
+      series_.at("/dem/reactions").Append(d.reactions);
       for (int e = 0; e < d.num_events; ++e) {
         Append("/events/time", d.event_time[e]);
         Append("/events/kind", static_cast<double>(d.event_kind[e]));

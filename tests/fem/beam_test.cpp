@@ -47,8 +47,9 @@ TEST(FemBeam, Table1PropertiesAndFrequencies) {
 TEST(FemBeam, FrequencyConvergence) {
   // Justifies the 0.01 % tolerance above: the error of the first three modes falls ~16x per
   // halving of h (Hermite cubics: frequency error O(h^4)); at 50 elements it is <= 1.7e-6.
-  // Stops at 40 elements: beyond, the mode-1 error (~1e-8) meets the eigensolver round-off
-  // (~eps * lambda_max / lambda_1), and the ratio is no longer 16.
+  // Stops at 40 elements. (Frequencies now solves the inverted problem M phi = mu K phi, whose
+  // low modes carry ~eps relative round-off: the ratio stays 16 down to 80 elements; at 160 the
+  // mode-1 error, 4e-10, meets the 10-digit precision of the beta L constants.)
   double prev[3] = {0, 0, 0};
   for (int ne : {10, 20, 40}) {
     BeamParams p;
@@ -160,14 +161,43 @@ TEST(FemBeam, FreeDofsAndMaps) {
   EXPECT_LT((b.K() - b.K().transpose()).norm(), 1e-12 * b.K().norm());
 }
 
-TEST(FemBeam, RejectsUnsupportedBoundary) {
-  BeamParams p;
-  p.boundary = "pinned-pinned";
-  try {
-    BeamModel b(p);
-    FAIL() << "expected std::invalid_argument";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("clamped-clamped"), std::string::npos) << e.what();
+TEST(FemBeam, RejectsUnknownBoundaryAndTheory) {
+  {
+    BeamParams p;
+    p.boundary = "free-free";
+    try {
+      BeamModel b(p);
+      FAIL() << "expected std::invalid_argument";
+    } catch (const std::invalid_argument& e) {
+      for (const char* a : {"clamped-clamped", "pinned-pinned", "cantilever", "springs"}) {
+        EXPECT_NE(std::string(e.what()).find(a), std::string::npos) << e.what();
+      }
+    }
+  }
+  {
+    BeamParams p;
+    p.theory = "reddy";
+    try {
+      BeamModel b(p);
+      FAIL() << "expected std::invalid_argument";
+    } catch (const std::invalid_argument& e) {
+      for (const char* a : {"euler-bernoulli", "timoshenko"}) {
+        EXPECT_NE(std::string(e.what()).find(a), std::string::npos) << e.what();
+      }
+    }
+  }
+  {
+    BeamParams p;  // springs only with boundary "springs"
+    p.k_rot_left = 1.0;
+    EXPECT_THROW(BeamModel b(p), std::invalid_argument);
+    p.boundary = "springs";
+    p.k_rot_left = -1.0;
+    EXPECT_THROW(BeamModel b(p), std::invalid_argument);
+  }
+  {
+    BeamParams p;
+    p.rayleigh_beta = -1e-6;
+    EXPECT_THROW(BeamModel b(p), std::invalid_argument);
   }
 }
 

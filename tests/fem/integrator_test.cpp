@@ -30,7 +30,7 @@ double ForcedSdofMaxError(double dt) {
     return F / (k - m * W * W) * (std::sin(W * t) - W / w * std::sin(w * t));
   };
   GalerkinNewmark gn;
-  gn.Init(Scalar(m), Scalar(k), dt, Vec(0), Vec(0), Vec(0));
+  gn.Init(Scalar(m), Scalar(0), Scalar(k), dt, Vec(0), Vec(0), Vec(0));
   const int steps = static_cast<int>(std::lround(T / dt));
   double err = 0;
   for (int s = 1; s <= steps; ++s) {
@@ -63,7 +63,7 @@ TEST(FemIntegrator, GalerkinNewmarkDampsFreeVibration) {
   const double m = 2.0, k = 8 * std::numbers::pi * std::numbers::pi;  // 1 Hz
   const double dt = 0.05;                                             // T/20
   GalerkinNewmark gn;
-  gn.Init(Scalar(m), Scalar(k), dt, Vec(1.0), Vec(0), Vec(0));
+  gn.Init(Scalar(m), Scalar(0), Scalar(k), dt, Vec(1.0), Vec(0), Vec(0));
   const int per_period = 20, periods = 10;
   double last_amp = 0;
   for (int s = 1; s <= per_period * periods; ++s) {
@@ -82,7 +82,7 @@ TEST(FemIntegrator, CompliancePredictsStep) {
   const double dt = 1e-5;
   auto integ = MakeIntegrator("galerkin-newmark");
   const VectorXd f_shape = b.ToFree(b.PointLoad(0.037, 1e-3) + b.UniformLoad(0.02));
-  integ->Init(b.M(), b.K(), dt, VectorXd::Zero(n), VectorXd::Zero(n), VectorXd::Zero(n));
+  integ->Init(b.M(), b.C(), b.K(), dt, VectorXd::Zero(n), VectorXd::Zero(n), VectorXd::Zero(n));
   for (int s = 1; s <= 200; ++s) integ->Step(std::sin(s * 0.05) * f_shape);  // nontrivial state
   ASSERT_EQ(integ->Compliance().rows(), n);
 
@@ -109,7 +109,7 @@ TEST(FemIntegrator, PredictMatchesStepWithoutMutation) {
   const int n = b.num_free_dof();
   GalerkinNewmark gn;
   const VectorXd f = b.ToFree(b.UniformLoad(0.01));
-  gn.Init(b.M(), b.K(), 1e-5, VectorXd::Zero(n), VectorXd::Zero(n), f);
+  gn.Init(b.M(), b.C(), b.K(), 1e-5, VectorXd::Zero(n), VectorXd::Zero(n), f);
   VectorXd u1, v1;
   gn.Predict(f, &u1, &v1);
   gn.Predict(f, &u1, &v1);  // twice: no state change
@@ -125,25 +125,43 @@ TEST(FemIntegrator, InitialAccelerationAndStaticEquilibrium) {
   const VectorXd f = (VectorXd(2) << 1, 2).finished();
   const VectorXd u0 = K.ldlt().solve(f);
   GalerkinNewmark gn;
-  gn.Init(M, K, 0.01, u0, VectorXd::Zero(2), f);
+  gn.Init(M, MatrixXd::Zero(2, 2), K, 0.01, u0, VectorXd::Zero(2), f);
   EXPECT_LT(gn.a().norm(), 1e-14);
   for (int s = 0; s < 100; ++s) gn.Step(f);
   EXPECT_LT((gn.u() - u0).norm(), 1e-12 * u0.norm());
   const VectorXd u1 = (VectorXd(2) << 0.1, -0.2).finished();
-  gn.Init(M, K, 0.01, u1, VectorXd::Zero(2), f);
+  gn.Init(M, MatrixXd::Zero(2, 2), K, 0.01, u1, VectorXd::Zero(2), f);
   EXPECT_LT((M * gn.a() - (f - K * u1)).norm(), 1e-12);
 }
 
 TEST(FemIntegrator, RegistryAndUnknownName) {
   const auto& reg = IntegratorRegistry();
-  ASSERT_EQ(reg.size(), 1u);
-  EXPECT_EQ(std::string(reg[0].name), "galerkin-newmark");
-  EXPECT_NE(MakeIntegrator("galerkin-newmark"), nullptr);
+  const std::vector<std::string> expected = {"galerkin-newmark", "newmark-average",
+                                             "generalized-alpha", "central-difference", "modal"};
+  ASSERT_EQ(reg.size(), expected.size());
+  for (size_t i = 0; i < reg.size(); ++i) {
+    EXPECT_EQ(std::string(reg[i].name), expected[i]);
+    EXPECT_GT(std::string(reg[i].description).size(), 10u);
+    EXPECT_NE(MakeIntegrator(expected[i]), nullptr);
+    EXPECT_NE(MakeIntegrator(expected[i], IntegratorOptions{}), nullptr);
+  }
   try {
     MakeIntegrator("leapfrog");
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("galerkin-newmark"), std::string::npos) << e.what();
+    for (const auto& n : expected) {
+      EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
+    }
+  }
+  IntegratorOptions bad;
+  bad.rho_infinity = 1.5;
+  EXPECT_THROW(MakeIntegrator("generalized-alpha", bad), std::invalid_argument);
+  bad = IntegratorOptions{};
+  bad.modes = 0;
+  EXPECT_THROW(MakeIntegrator("modal", bad), std::invalid_argument);
+  // Unconditionally stable schemes report an infinite critical step.
+  for (const char* n : {"galerkin-newmark", "newmark-average", "generalized-alpha", "modal"}) {
+    EXPECT_TRUE(std::isinf(MakeIntegrator(n)->CriticalStep())) << n;
   }
 }
 
