@@ -634,6 +634,7 @@ void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen
         q_[d][2][i] = a;
       }
   }
+  impulse_.Add(react_, h_);
   ++steps_;
   CheckState(t);
 }
@@ -683,6 +684,7 @@ WindowResult DemSystem::Window(double t_start, const BeamWindow& bw) {
     double mo = 0;
     Step(t, &k, compliant, &load, &c, &mo);
     res.load += load;
+    res.reactions.Add(react_, 1.0 / ns);
     res.max_overlap = std::max(res.max_overlap, mo);
     res.beam_contacts = c;
     // Lift-off and touch-down events, at DEM-step resolution (contact flags set by the

@@ -23,8 +23,20 @@ struct ContactEvent {
   int disk;
 };
 
+/// Forces the rigid boundaries and the beam took (N, on the boundary).
+struct Reactions {
+  double left_x = 0, left_y = 0, right_x = 0, right_y = 0, floor_x = 0, floor_y = 0;
+  double beam_y = 0;
+  void Add(const Reactions& o, double w) {
+    left_x += w * o.left_x, left_y += w * o.left_y, right_x += w * o.right_x;
+    right_y += w * o.right_y, floor_x += w * o.floor_x, floor_y += w * o.floor_y;
+    beam_y += w * o.beam_y;
+  }
+};
+
 /// Result of one coupling window.
 struct WindowResult {
+  Reactions reactions;   ///< averaged over the window's DEM steps
   Eigen::VectorXd load;  ///< window-averaged nodal load on the beam, full DOFs
   int beam_contacts = 0;
   double max_overlap = 0;  ///< largest disk–beam overlap in the window (m)
@@ -37,12 +49,6 @@ struct BeamWindow {
   BeamKinematics start;
   bool compliant = false;
   BeamKinematics free_end;
-};
-
-/// Forces the rigid boundaries and the beam took in the last step (N, on the boundary).
-struct Reactions {
-  double left_x = 0, left_y = 0, right_x = 0, right_y = 0, floor_x = 0, floor_y = 0;
-  double beam_y = 0;
 };
 
 class DemSystem {
@@ -71,7 +77,16 @@ class DemSystem {
   double mass(int i) const { return m_[i]; }
   double radius(int i) const { return r_[i]; }
   double KineticEnergy() const;
+  /// Sum of the vertical forces on all disks in the last step, gravity included (N).
+  double NetForceY() const {
+    double s = 0;
+    for (int i = 0; i < n_; ++i) s += f_[1][i];
+    return s;
+  }
+  /// Reactions of the last DEM step (Window() also returns their window average).
   const Reactions& reactions() const { return react_; }
+  /// Time integral of the reactions since t = 0 (N s).
+  const Reactions& impulses() const { return impulse_; }
   /// The computed stable DEM step (s): contact period / 20 at 1 % overlap, smallest pair.
   double StableStep() const { return dt_stable_; }
   const NeighborList& neighbors() const { return nl_; }
@@ -122,7 +137,7 @@ class DemSystem {
   std::vector<double> beam_hist_;
   std::vector<char> in_contact_, beam_touch_;
   std::vector<ContactEvent> events_;
-  Reactions react_;
+  Reactions react_, impulse_;
   double dt_stable_ = 0;
   double ke_check_ = -1;
   int64_t steps_ = 0;

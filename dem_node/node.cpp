@@ -215,10 +215,14 @@ class DemNode {
       d->vy.push_back(dem_->velocity(1, i));
       d->omega.push_back(dem_->velocity(2, i));
     }
-    const Reactions& re = dem_->reactions();
+    const Reactions& re = window_react_;
     const double rv[7] = {re.left_x,  re.left_y,  re.right_x, re.right_y,
                           re.floor_x, re.floor_y, re.beam_y};
     std::copy(rv, rv + 7, d->reactions);
+    const Reactions& im = dem_->impulses();
+    const double iv[7] = {im.left_x,  im.left_y,  im.right_x, im.right_y,
+                          im.floor_x, im.floor_y, im.beam_y};
+    std::copy(iv, iv + 7, d->impulses);
     d->max_overlap = max_overlap_;
     d->num_beam_contacts = contacts_;
     for (const auto& e : pending_events_) {
@@ -265,6 +269,7 @@ class DemNode {
     }
     WindowResult r = dem_->Window(s_.time(s), bw);
     contacts_ = r.beam_contacts;
+    window_react_ = r.reactions;
     max_overlap_ = r.max_overlap;
     for (auto& e : dem_->TakeEvents()) {
       if (e.kind == 1 && !first_liftoff_) {
@@ -302,6 +307,7 @@ class DemNode {
   std::vector<ContactEvent> pending_events_;
   std::optional<double> first_liftoff_;
   int contacts_ = 0;
+  Reactions window_react_;
   double max_overlap_ = 0;
 };
 

@@ -172,6 +172,9 @@ class LoggerNode {
       series_.emplace("/dem/num_beam_contacts", h5::Series(f, "/dem/num_beam_contacts", 0, ""));
       series_.emplace("/dem/max_overlap", h5::Series(f, "/dem/max_overlap", 0, "m"));
       series_.emplace("/dem/reactions", h5::Series(f, "/dem/reactions", 7, "N"));
+      series_.emplace("/dem/impulses", h5::Series(f, "/dem/impulses", 7, "N s"));
+      h5::WriteAttr(f, "/dem/impulses", "columns",
+                    std::string("time integrals since t = 0 of the /dem/reactions columns"));
       h5::WriteAttr(f, "/dem/reactions", "columns",
                     std::string("left_x left_y right_x right_y floor_x floor_y beam_y: forces "
                                 "on the walls, floor and beam"));
@@ -212,6 +215,7 @@ class LoggerNode {
       Append("/dem/num_beam_contacts", static_cast<double>(d.num_beam_contacts));
       Append("/dem/max_overlap", d.max_overlap);
       series_.at("/dem/reactions").Append(d.reactions);
+      series_.at("/dem/impulses").Append(d.impulses);
       for (int e = 0; e < d.num_events; ++e) {
         Append("/events/time", d.event_time[e]);
         Append("/events/kind", static_cast<double>(d.event_kind[e]));

@@ -4,3 +4,9 @@ target_compile_definitions(cosim_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DI
                            GLEB_BUILD_DIR="${CMAKE_BINARY_DIR}")
 # The multi-process runs need the node programs.
 add_dependencies(cosim_test coordinator fem_node dem_node logger_node gleb_summary gleb_inprocess)
+gleb_add_test(NAME implementations_test SOURCES implementations_test.cpp
+              LIBS gleb_inprocess_lib gleb_reference gleb_common LABELS integration TIMEOUT 600)
+target_compile_definitions(implementations_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gleb_add_test(NAME layer_test SOURCES layer_test.cpp LIBS gleb_inprocess_lib gleb_common
+              LABELS integration TIMEOUT 900)
+target_compile_definitions(layer_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
