@@ -72,8 +72,9 @@ struct DemSystem::Kernel {
         const int j = nl.j_[k];
         const double dx = x[i] - x[j], dy = y[i] - y[j], rs = r[i] + r[j];
         const double d2 = dx * dx + dy * dy;
+        PairForce& pf = s.pf_[k];
         if (d2 >= rs * rs) {
-          s.pfx_[k] = s.pfy_[k] = s.pti_[k] = s.ptj_[k] = s.pfn_[k] = 0;
+          pf = PairForce{0, 0, 0, 0, 0};
           if constexpr (T::kHistory) hist[k] = 0;  // the contact ended: its history goes
           continue;
         }
@@ -95,11 +96,11 @@ struct DemSystem::Kernel {
         const NormalOut no = N::Eval(pc, mc, xi, xi_dot);
         const double ft = T::Eval(pc, mc, no, xi, vt, dt, &hist[k]);
         // t = (-n_y, n_x): force on i, torques -R Ft on both.
-        s.pfx_[k] = no.fn * nx - ft * ny;
-        s.pfy_[k] = no.fn * ny + ft * nx;
-        s.pti_[k] = -r[i] * ft;
-        s.ptj_[k] = -r[j] * ft;
-        if constexpr (Rl::kOn) s.pfn_[k] = std::fabs(no.fn);
+        pf.fx = no.fn * nx - ft * ny;
+        pf.fy = no.fn * ny + ft * nx;
+        pf.ti = -r[i] * ft;
+        pf.tj = -r[j] * ft;
+        pf.fn = Rl::kOn ? std::fabs(no.fn) : 0.0;
       }
     }
     if (bad)
@@ -112,17 +113,18 @@ struct DemSystem::Kernel {
     for (int i = 0; i < n; ++i) {
       double fx = 0, fy = 0, tq = 0, fn = 0;
       for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
-        fx += s.pfx_[k];
-        fy += s.pfy_[k];
-        tq += s.pti_[k];
-        if constexpr (Rl::kOn) fn += s.pfn_[k];
+        const PairForce& pf = s.pf_[k];
+        fx += pf.fx;
+        fy += pf.fy;
+        tq += pf.ti;
+        if constexpr (Rl::kOn) fn += pf.fn;
       }
       for (int q = nl.tstart_[i]; q < nl.tstart_[i + 1]; ++q) {
-        const int k = nl.tpair_[q];
-        fx -= s.pfx_[k];
-        fy -= s.pfy_[k];
-        tq += s.ptj_[k];
-        if constexpr (Rl::kOn) fn += s.pfn_[k];
+        const PairForce& pf = s.pf_[nl.tpair_[q]];
+        fx -= pf.fx;
+        fy -= pf.fy;
+        tq += pf.tj;
+        if constexpr (Rl::kOn) fn += pf.fn;
       }
       s.f_[0][i] = fx;
       s.f_[1][i] = fy;
@@ -400,12 +402,7 @@ void DemSystem::MaybeRebuild() {
           PairConst{M_PI * 0.5 * (thick_[i] + thick_[j]) * es, r_[i] * r_[j] / (r_[i] + r_[j]),
                     m_[i] * m_[j] / (m_[i] + m_[j]), (b_[i] + b_[j]) * es};
     }
-  const size_t np = nl_.j_.size();
-  pfx_.assign(np, 0);
-  pfy_.assign(np, 0);
-  pti_.assign(np, 0);
-  ptj_.assign(np, 0);
-  pfn_.assign(np, 0);
+  pf_.assign(nl_.j_.size(), PairForce{0, 0, 0, 0, 0});
 }
 
 Eigen::VectorXd DemSystem::CurrentLoad(const BeamKinematics& beam) {

@@ -128,7 +128,10 @@ class DemSystem {
   std::array<std::vector<double>, 3> f_;  ///< force x, y, torque
   std::vector<double> fn_sum_;            ///< sum of |Fn| per disk (rolling resistance)
   // Pair forces (on i) of the neighbour list, gathered per particle in a fixed order.
-  std::vector<double> pfx_, pfy_, pti_, ptj_, pfn_;
+  struct PairForce {
+    double fx, fy, ti, tj, fn;  ///< force on i, torques on i and j, |Fn|
+  };
+  std::vector<PairForce> pf_;
   NeighborList nl_;
   std::unique_ptr<Kernel> kernel_;
   // Walls (left, right, floor): tangential history per disk.

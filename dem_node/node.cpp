@@ -55,10 +55,9 @@ class DemNode {
       }
       try {
         if (m->channel == Ch(kHeader)) {
-          last_coord = std::chrono::steady_clock::now();
-          OnHeader(*m);
+          // Only this run's coordinator keeps the node alive (not foreign or broken traffic).
+          if (OnHeader(*m)) last_coord = std::chrono::steady_clock::now();
         } else if (m->channel == Ch(kStep)) {
-          last_coord = std::chrono::steady_clock::now();
           step_cmd_t c;
           if (!Decode(*m, &c)) {
             drops_.Drop(m->channel, "malformed");
@@ -68,6 +67,7 @@ class DemNode {
             drops_.Drop(m->channel, "run id '" + c.run_id + "' is not this run's");
             continue;
           }
+          last_coord = std::chrono::steady_clock::now();
           if (c.action == step_cmd_t::ACTION_STOP) {
             Status(node_status_t::DONE, done_step_, "stopped by the coordinator");
             return c.ok ? 0 : 1;
@@ -101,17 +101,25 @@ class DemNode {
     bus_->Publish(Ch(kStatus), st);
   }
 
-  void OnHeader(const BusMessage& m) {
+  /// True for a header of this run (it counts as a heartbeat).
+  bool OnHeader(const BusMessage& m) {
     run_header_t h;
-    if (!Decode(m, &h)) return drops_.Drop(m.channel, "malformed");
-    if (h.run_id != s_.run_id) return drops_.Drop(m.channel, "run id '" + h.run_id + "'");
+    if (!Decode(m, &h)) {
+      drops_.Drop(m.channel, "malformed");
+      return false;
+    }
+    if (h.run_id != s_.run_id) {
+      drops_.Drop(m.channel, "run id '" + h.run_id + "'");
+      return false;
+    }
     if (h.scene_hash != s_.hash)
       throw std::runtime_error("the coordinator runs scene " + h.scene_hash + " (" + h.scene_path +
                                "), this node loaded " + s_.hash);
-    if (started_) return;
+    if (started_) return true;
     // Until the run starts, every header re-sends what the others need from this node.
     if (dem_) PublishInitial();
     if (Ready()) Status(node_status_t::READY, -1, "");
+    return true;
   }
 
   bool Ready() const {
@@ -246,8 +254,9 @@ class DemNode {
       return;
     }
     if (c.step != done_step_ + 1) {
-      throw std::runtime_error("coordinator asked for step " + std::to_string(c.step) +
-                               " but this node is at step " + std::to_string(done_step_ + 1));
+      drops_.Drop(Ch(kStep), "step " + std::to_string(c.step) + " from the future (at step " +
+                                 std::to_string(done_step_ + 1) + ")");
+      return;
     }
     want_ = c.step;
     want_record_ = c.record != 0;

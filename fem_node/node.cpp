@@ -91,10 +91,9 @@ class FemNode {
       }
       try {
         if (m->channel == Ch(kHeader)) {
-          last_coord = std::chrono::steady_clock::now();
-          OnHeader(*m);
+          // Only this run's coordinator keeps the node alive (not foreign or broken traffic).
+          if (OnHeader(*m)) last_coord = std::chrono::steady_clock::now();
         } else if (m->channel == Ch(kStep)) {
-          last_coord = std::chrono::steady_clock::now();
           step_cmd_t c;
           if (!Decode(*m, &c)) {
             drops_.Drop(m->channel, "malformed");
@@ -104,6 +103,7 @@ class FemNode {
             drops_.Drop(m->channel, "run id '" + c.run_id + "' is not this run's");
             continue;
           }
+          last_coord = std::chrono::steady_clock::now();
           if (c.action == step_cmd_t::ACTION_STOP) {
             Status(node_status_t::DONE, done_step_, "stopped by the coordinator");
             return c.ok ? 0 : 1;
@@ -143,7 +143,7 @@ class FemNode {
     for (int i = 0; i < model_.num_nodes(); ++i) bm_.x.push_back(model_.node_x(i));
     bm_.half_thickness = 0.5 * s_.beam.thickness;
     bm_.num_dof = 0;
-    bm_.velocity_factor = integ_->VelocityFactor();
+    bm_.velocity_factor = 0;  // known once the integrator is initialised (FillCompliance)
     if (compliant_ && integ_->Compliance().size() == 0) {
       // Compliance of the free DOFs only, expanded to full DOFs (constrained rows are 0).
     }
@@ -164,6 +164,7 @@ class FemNode {
   Eigen::VectorXd External(double t) const { return gravity_ + model_.LoadVector(loads_, t); }
 
   void InitIntegrator(const Eigen::VectorXd& contact0) {
+    initial_load_ = contact0;
     const Eigen::VectorXd f0 = External(0.0) + contact0;
     integ_->Init(model_.M(), model_.C(), model_.K(), s_.window, model_.ToFree(u0_),
                  Eigen::VectorXd::Zero(model_.num_free_dof()), model_.ToFree(f0));
@@ -234,16 +235,24 @@ class FemNode {
     }
   }
 
-  void OnHeader(const BusMessage& m) {
+  /// True for a header of this run (it counts as a heartbeat).
+  bool OnHeader(const BusMessage& m) {
     run_header_t h;
-    if (!Decode(m, &h)) return drops_.Drop(m.channel, "malformed");
-    if (h.run_id != s_.run_id) return drops_.Drop(m.channel, "run id '" + h.run_id + "'");
+    if (!Decode(m, &h)) {
+      drops_.Drop(m.channel, "malformed");
+      return false;
+    }
+    if (h.run_id != s_.run_id) {
+      drops_.Drop(m.channel, "run id '" + h.run_id + "'");
+      return false;
+    }
     if (h.scene_hash != s_.hash)
       throw std::runtime_error("the coordinator runs scene " + h.scene_hash + " (" + h.scene_path +
                                "), this node loaded " + s_.hash);
-    if (started_) return;
+    if (started_) return true;
     PublishInitial();
     if (initialised_) Status(node_status_t::READY, -1, "");
+    return true;
   }
 
   void OnLoad(const BusMessage& m) {
@@ -290,9 +299,11 @@ class FemNode {
       if (c.step == done_step_) bus_->Publish(Ch(kBeamState), *last_state_);
       return;
     }
-    if (c.step != done_step_ + 1)
-      throw std::runtime_error("coordinator asked for step " + std::to_string(c.step) +
-                               " but this node is at step " + std::to_string(done_step_ + 1));
+    if (c.step != done_step_ + 1) {
+      drops_.Drop(Ch(kStep), "step " + std::to_string(c.step) + " from the future (at step " +
+                                 std::to_string(done_step_ + 1) + ")");
+      return;
+    }
     want_ = c.step;
     // The DEM may have missed the state it needs for this step: re-send it.
     if (c.attempt > 0) bus_->Publish(Ch(kBeamState), *last_state_);
@@ -304,7 +315,7 @@ class FemNode {
     const int64_t s = *want_, need = NeededLoad(s);
     Eigen::VectorXd fc;
     if (need < 0) {
-      fc = Eigen::VectorXd::Zero(model_.num_full_dof());
+      fc = initial_load_;  // parallel STEP 0: CONTACT_LOAD -1, the load at t = 0
     } else {
       auto it = loads_in_.find(need);
       if (it == loads_in_.end()) return;
@@ -324,7 +335,7 @@ class FemNode {
   BeamModel model_;
   std::vector<Load> loads_;
   std::unique_ptr<TimeIntegrator> integ_;
-  Eigen::VectorXd gravity_, u0_;
+  Eigen::VectorXd gravity_, u0_, initial_load_;
   bool compliant_ = false, parallel_ = false, initialised_ = false, started_ = false;
   beam_model_t bm_;
   std::shared_ptr<Inbox> inbox_;

@@ -45,10 +45,14 @@ class LoggerNode {
           continue;
         }
         if (m->channel == Ch(kHeader)) {
+          run_header_t h;
+          if (!Decode(*m, &h) || h.run_id != s_.run_id) {
+            drops_.Drop(m->channel, "not a header of this run");
+            continue;
+          }
           last_coord = Clock::now();
           if (wrote_.count(0)) Status(node_status_t::READY, -1, "");
         } else if (m->channel == Ch(kStep)) {
-          last_coord = Clock::now();
           step_cmd_t c;
           if (!Decode(*m, &c)) {
             drops_.Drop(m->channel, "malformed");
@@ -58,6 +62,7 @@ class LoggerNode {
             drops_.Drop(m->channel, "run id '" + c.run_id + "' is not this run's");
             continue;
           }
+          last_coord = Clock::now();
           if (c.action == step_cmd_t::ACTION_STOP) {
             Finish(c.ok != 0);
             Status(node_status_t::DONE, last_k_, summary_);
