@@ -304,6 +304,7 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
     q_[1][1][i] = s.vy;
     q_[2][1][i] = s.omega;
   }
+  nl_.set_threads(d.threads);
   MaybeRebuild();
   dt_stable_ = StableStepEstimate();
   if (h_ > dt_stable_ && !d.allow_unstable_dt)
@@ -422,6 +423,8 @@ void DemSystem::ComputeForces(double t, const BeamKinematics* beam, bool complia
   kernel_->walls(*this, t);
   if (beam) BeamForces(t, *beam, compliant, load, contacts, max_overlap);
   const double vs = gear_ ? 1.0 / h_ : 1.0;
+  const int th = scene_.dem.threads;
+#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
   for (int i = 0; i < n_; ++i) {
     f_[1][i] -= m_[i] * g_;  // gravity (SPEC §1, paper eq. 1)
     if (kernel_->roll) {
@@ -455,14 +458,23 @@ void DemSystem::BeamForces(double t, const BeamKinematics& beam, bool compliant,
                     (scene_.beam.youngs_modulus / (2 * (1 + scene_.beam.poisson_ratio)));
   const double vs = gear_ ? 1.0 / h_ : 1.0;
   std::fill(beam_touch_.begin(), beam_touch_.end(), 0);
+  // Geometry of the candidates in parallel (each disk's own slot), assembled in disk order.
+  cand_.resize(n_);
+  const int th = scene_.dem.threads;
+#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
   for (int i = 0; i < n_; ++i) {
     const double px = q_[0][0][i], py = q_[1][0][i];
-    if (py - r_[i] > top) {
+    cand_[i].element = -1;
+    if (py - r_[i] > top) continue;  // far above the highest point of the beam
+    if (!ClosestPoint(beam_, beam, px, py, r_[i] + beam_.half_thickness, &cand_[i]))
+      cand_[i].element = -1;
+  }
+  for (int i = 0; i < n_; ++i) {
+    if (cand_[i].element < 0) {
       beam_hist_[i] = 0;
-      continue;  // far above the highest point of the beam
+      continue;
     }
-    SurfacePoint sp;
-    if (!ClosestPoint(beam_, beam, px, py, r_[i] + beam_.half_thickness, &sp)) continue;
+    const SurfacePoint& sp = cand_[i];
     const double xi = beam_.half_thickness + r_[i] - sp.dist;
     if (xi <= 0) {
       beam_hist_[i] = 0;
@@ -637,10 +649,18 @@ void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen
 }
 
 void DemSystem::CheckState(double t) {
+  // Non-finite values propagate: a sum over the state is non-finite iff some entry is.
+  double sum = 0;
+  const int th = scene_.dem.threads;
+#pragma omp parallel for schedule(static) num_threads(th) if (th > 1) reduction(+ : sum)
   for (int i = 0; i < n_; ++i)
-    for (int d = 0; d < 3; ++d)
-      if (!std::isfinite(q_[d][0][i]) || !std::isfinite(q_[d][1][i]))
-        throw std::runtime_error("blow-up: non-finite state of " + Where(i, t));
+    sum += q_[0][0][i] * 0.0 + q_[1][0][i] * 0.0 + q_[2][0][i] * 0.0 + q_[0][1][i] * 0.0 +
+           q_[1][1][i] * 0.0 + q_[2][1][i] * 0.0;
+  if (!std::isfinite(sum))
+    for (int i = 0; i < n_; ++i)
+      for (int d = 0; d < 3; ++d)
+        if (!std::isfinite(q_[d][0][i]) || !std::isfinite(q_[d][1][i]))
+          throw std::runtime_error("blow-up: non-finite state of " + Where(i, t));
   if (steps_ % 256 != 0) return;
   // A jump of the kinetic energy by 100x over 256 steps, above the energy scale of a fall of
   // one radius under gravity, is a blow-up.

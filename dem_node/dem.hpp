@@ -139,6 +139,7 @@ class DemSystem {
   std::vector<double> wall_force_;
   std::vector<double> beam_hist_;
   std::vector<char> in_contact_, beam_touch_;
+  std::vector<SurfacePoint> cand_;
   std::vector<ContactEvent> events_;
   Reactions react_, impulse_;
   double dt_stable_ = 0;

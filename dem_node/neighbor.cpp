@@ -8,11 +8,15 @@ namespace gleb::dem {
 bool NeighborList::NeedsRebuild(const double* x, const double* y, int n) const {
   if (static_cast<int>(x0_.size()) != n) return true;
   const double lim = 0.25 * skin_ * skin_;
+  double worst = 0;
+#pragma omp parallel for schedule(static) reduction(max                        \
+                                                    : worst) if (threads_ > 1) \
+    num_threads(threads_)
   for (int i = 0; i < n; ++i) {
     const double dx = x[i] - x0_[i], dy = y[i] - y0_[i];
-    if (dx * dx + dy * dy > lim) return true;
+    worst = std::max(worst, dx * dx + dy * dy);
   }
-  return false;
+  return worst > lim;
 }
 
 void NeighborList::Build(const double* x, const double* y, const double* r, int n, double skin) {
