@@ -68,8 +68,9 @@ int main() {
         continue;
       }
       const auto c = reference::CompareBalanced(s.output_file, 5.4568e-3);
-      std::printf("%-20s %-10s %-10.1e %12.4f %14.1f %12.2f%s\n", impl, disk, s.window,
-                  100 * c.relative(), 1e6 * wall / s.num_steps, wall, cd ? "  (0.05 s)" : "");
+      std::printf("%-20s %-10s %-10.1e %12.4f %14.1f %12.2f%s%s\n", impl, disk, s.window,
+                  100 * c.relative(), 1e6 * wall / s.num_steps, wall, cd ? "  (0.05 s)" : "",
+                  c.relative() > 1 ? "  UNSTABLE, not detected" : "");
     }
   }
   std::printf(
