@@ -1,6 +1,7 @@
 #include "common/node_util.hpp"
 
 #include <cstdio>
+#include <gleb/node_status_t.hpp>
 
 namespace gleb {
 
@@ -9,6 +10,19 @@ void DropCounter::Drop(const std::string& channel, const std::string& reason) {
   if (count_ <= 5 || count_ % 1000 == 0)
     Log(node_, "dropped a message on " + channel + ": " + reason + " (" + std::to_string(count_) +
                    " dropped so far)");
+}
+
+void PublishStatus(Bus* bus, const Scene& s, const char* node, int8_t state, int64_t step,
+                   const std::string& text, int64_t dropped) {
+  node_status_t st;
+  st.run_id = s.run_id;
+  st.node = node;
+  st.step = step;
+  st.state = state;
+  st.scene_hash = s.hash;
+  st.text = text;
+  st.dropped = dropped;
+  bus->Publish(Channel(s.run_id, kStatus), st);
 }
 
 void Log(const std::string& node, const std::string& text) {

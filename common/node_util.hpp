@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <string>
 
+#include "common/bus.hpp"
 #include "common/scene.hpp"
 
 namespace gleb {
@@ -30,6 +31,10 @@ class DropCounter {
   std::string node_;
   int64_t count_ = 0;
 };
+
+/// Publishes a node_status_t of this run on its STATUS channel.
+void PublishStatus(Bus* bus, const Scene& s, const char* node, int8_t state, int64_t step,
+                   const std::string& text, int64_t dropped);
 
 /// Logs one line to stderr as "[node] text".
 void Log(const std::string& node, const std::string& text);

@@ -124,15 +124,7 @@ class FemNode {
   std::string Ch(const char* n) const { return Channel(s_.run_id, n); }
 
   void Status(int8_t state, int64_t step, const std::string& text) {
-    node_status_t st;
-    st.run_id = s_.run_id;
-    st.node = kNode;
-    st.step = step;
-    st.state = state;
-    st.scene_hash = s_.hash;
-    st.text = text;
-    st.dropped = drops_.count();
-    bus_->Publish(Ch(kStatus), st);
+    PublishStatus(bus_, s_, kNode, state, step, text, drops_.count());
   }
 
   void MakeModel() {
