@@ -118,6 +118,18 @@ void WriteVector(hid_t file, const std::string& path, const std::vector<double>&
   H5Sclose(sp);
 }
 
+void WriteVector(hid_t file, const std::string& path, const std::vector<int32_t>& v) {
+  hsize_t d = v.size();
+  hid_t sp = H5Screate_simple(1, &d, nullptr);
+  hid_t ds = CheckId(
+      H5Dcreate2(file, path.c_str(), H5T_STD_I32LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      "create " + path);
+  if (!v.empty())
+    Check(H5Dwrite(ds, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write " + path);
+  H5Dclose(ds);
+  H5Sclose(sp);
+}
+
 Series::Series(hid_t file, const std::string& path, int width, const std::string& units)
     : width_(width) {
   const int rank = width > 0 ? 2 : 1;

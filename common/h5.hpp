@@ -34,6 +34,8 @@ std::string ReadAttrString(hid_t file, const std::string& object, const std::str
 double ReadAttrDouble(hid_t file, const std::string& object, const std::string& name);
 /// Writes a fixed 1D dataset.
 void WriteVector(hid_t file, const std::string& path, const std::vector<double>& v);
+/// Writes a fixed 1D dataset of 32-bit integers.
+void WriteVector(hid_t file, const std::string& path, const std::vector<int32_t>& v);
 
 /// An extendible dataset of rows of `width` doubles (width 0: 1D), chunked along rows.
 class Series {

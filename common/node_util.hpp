@@ -19,6 +19,7 @@ inline constexpr const char* kBeamState = "BEAM_STATE";
 inline constexpr const char* kBeamModel = "BEAM_MODEL";
 inline constexpr const char* kContactLoad = "CONTACT_LOAD";
 inline constexpr const char* kDemState = "DEM_STATE";
+inline constexpr const char* kContacts = "CONTACTS";
 
 /// Messages dropped by a node, counted, with the reason logged (first few, then every 1000th).
 class DropCounter {
@@ -41,7 +42,7 @@ void Log(const std::string& node, const std::string& text);
 
 /// The logger records the state at t_k when this is true (k = 0 .. num_steps).
 inline bool IsRecordStep(const Scene& s, int64_t k) {
-  return k == 0 || k == s.num_steps || (k % s.record_every) == 0;
+  return k == 0 || k == s.num_steps || (k % s.record_every) == 0 || s.IsSnapshotStep(k);
 }
 
 /// How long a node waits without any coordinator message before it decides the coordinator

@@ -403,7 +403,38 @@ Scene ParseScene(const std::string& text, const std::string& path) {
     s.output_file = r.Str("file", "out/" + s.name + ".h5", {});
     s.output_interval = r.Num("interval", s.window, 0.0, kInf, "s", true);
     s.confirm = r.Bool("confirm", true);
+    s.lcm_log = r.Str("lcm_log", "", {});
+    s.spectrum = r.Bool("spectrum", false);
+    s.spectrum_from = r.Num("spectrum_from", 0.0, 0.0, kInf, "s");
+    std::vector<double> snap_t;
+    if (const toml::node* n = r.Node("snapshot_times")) {
+      const toml::array* a = n->as_array();
+      if (!a) r.Fail("snapshot_times", "must be an array of times (s)");
+      for (const auto& e : *a) {
+        if (!e.value<double>()) r.Fail("snapshot_times", "must be an array of numbers (s)");
+        snap_t.push_back(*e.value<double>());
+      }
+    }
+    const double snap_dt = r.Num("snapshot_interval", 0.0, 0.0, kInf, "s");
     r.Done();
+    for (double t : snap_t) {
+      const double k = t / s.window;
+      const int64_t kk = std::llround(k);
+      if (t < 0 || kk > s.num_steps || std::fabs(k - kk) > 1e-6 * std::max(1.0, k))
+        throw SceneError(path + ": output.snapshot_times: " + Fmt(t) +
+                         " s is not a coupling-window time within the run (window " +
+                         Fmt(s.window) + " s, duration " + Fmt(s.duration) + " s)");
+      s.snapshot_steps.push_back(kk);
+    }
+    if (snap_dt > 0) {
+      const double k = snap_dt / s.window;
+      s.snapshot_every = std::llround(k);
+      if (s.snapshot_every < 1 || std::fabs(k - s.snapshot_every) > 1e-6 * k)
+        throw SceneError(path + ": output.snapshot_interval = " + Fmt(snap_dt) +
+                         " s is not a whole number of coupling windows");
+    }
+    if ((!s.snapshot_steps.empty() || s.snapshot_every) && !s.has_dem)
+      throw SceneError(path + ": output.snapshot_* need disks ([dem])");
     double n = s.output_interval / s.window;
     s.record_every = std::llround(n);
     if (std::fabs(n - static_cast<double>(s.record_every)) > 1e-6 * n || s.record_every < 1)
@@ -412,6 +443,13 @@ Scene ParseScene(const std::string& text, const std::string& path) {
   }
   top.Done();
   return s;
+}
+
+bool Scene::IsSnapshotStep(int64_t k) const {
+  if (snapshot_every > 0 && k % snapshot_every == 0) return true;
+  for (int64_t s : snapshot_steps)
+    if (s == k) return true;
+  return false;
 }
 
 Scene LoadScene(const std::string& path) {

@@ -104,13 +104,19 @@ struct Scene {
   std::string output_file;
   double output_interval = 0.0;
   int64_t record_every = 1;
-  bool confirm = true;  ///< the coordinator waits for the logger at recorded steps
+  bool confirm = true;                  ///< the coordinator waits for the logger at recorded steps
+  std::vector<int64_t> snapshot_steps;  ///< force-chain snapshots (from snapshot_times)
+  int64_t snapshot_every = 0;           ///< and every n windows (0: none)
+  std::string lcm_log;                  ///< the logger also writes every message it got here
+  bool spectrum = false;                ///< spectrum of the mean beam displacement at the end
+  double spectrum_from = 0.0;           ///< s
   BeamSpec beam;
   bool has_dem = false;
   DemSpec dem;
 
   bool needs_dem() const { return has_dem; }
   bool needs_logger() const { return output; }
+  bool IsSnapshotStep(int64_t k) const;
   double time(int64_t step) const { return static_cast<double>(step) * window; }
 };
 

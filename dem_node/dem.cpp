@@ -296,6 +296,7 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
   beam_hist_.assign(n_, 0.0);
   in_contact_.assign(n_, 0);
   beam_touch_.assign(n_, 0);
+  beam_cf_.assign(n_, {0, 0, 0, 0, 0, 1});
   for (int i = 0; i < n_; ++i) {
     const auto& s = d.disks[i];
     q_[0][0][i] = s.x;
@@ -589,6 +590,12 @@ void DemSystem::BeamForces(double t, const BeamKinematics& beam, bool compliant,
     f_[1][i] += fy;
     f_[2][i] -= r_[i] * ft;
     if (kernel_->roll) fn_sum_[i] += std::fabs(no[a].fn);
+    beam_cf_[i] = {fx,
+                   fy,
+                   k.sp.cx + beam_.half_thickness * k.sp.nx,
+                   k.sp.cy + beam_.half_thickness * k.sp.ny,
+                   k.sp.nx,
+                   k.sp.ny};
     // Reaction on the beam: its vertical component as consistent nodal loads (Hermite shape
     // functions, SPEC §2); the horizontal one has no beam DOF and goes to the supports.
     for (int q = 0; q < 4; ++q) (*load)[2 * k.sp.element + q] -= fy * k.sp.N[q];
@@ -723,6 +730,41 @@ void DemSystem::Advance(double t_start, int n) {
   int c;
   double mo;
   for (int j = 1; j <= n; ++j) Step(t_start + j * h_, nullptr, false, &load, &c, &mo);
+}
+
+std::vector<ContactRecord> DemSystem::Contacts() const {
+  std::vector<ContactRecord> out;
+  const double* x = q_[0][0].data();
+  const double* y = q_[1][0].data();
+  for (int i = 0; i < n_; ++i) {
+    for (int k = nl_.start_[i]; k < nl_.start_[i + 1]; ++k) {
+      const int j = nl_.j_[k];
+      const double dx = x[i] - x[j], dy = y[i] - y[j], rs = r_[i] + r_[j];
+      const double d2 = dx * dx + dy * dy;
+      if (d2 >= rs * rs) continue;
+      const double d = std::sqrt(d2), nx = dx / d, ny = dy / d, xi = rs - d;
+      const PairForce& pf = pf_[k];
+      out.push_back({i, j, x[j] + (r_[j] - 0.5 * xi) * nx, y[j] + (r_[j] - 0.5 * xi) * ny,
+                     pf.fx * nx + pf.fy * ny, -pf.fx * ny + pf.fy * nx});
+    }
+    const DemSpec& d = scene_.dem;
+    const double wn[3][2] = {{1, 0}, {-1, 0}, {0, 1}};
+    const bool on[3] = {d.wall_left && x[i] - r_[i] < 0,
+                        d.wall_right && x[i] + r_[i] > scene_.beam.length,
+                        d.has_floor && y[i] - r_[i] < d.floor_y};
+    for (int w = 0; w < 3; ++w) {
+      if (!on[w] || wall_force_.size() < 6 * static_cast<size_t>(n_)) continue;
+      const double fx = wall_force_[6 * i + 2 * w], fy = wall_force_[6 * i + 2 * w + 1];
+      const double nx = wn[w][0], ny = wn[w][1];
+      out.push_back(
+          {i, -1 - w, x[i] - r_[i] * nx, y[i] - r_[i] * ny, fx * nx + fy * ny, -fx * ny + fy * nx});
+    }
+    if (beam_touch_[i]) {
+      const auto& c = beam_cf_[i];
+      out.push_back({i, -4, c[2], c[3], c[0] * c[4] + c[1] * c[5], -c[0] * c[5] + c[1] * c[4]});
+    }
+  }
+  return out;
 }
 
 std::vector<ContactEvent> DemSystem::TakeEvents() {

@@ -34,6 +34,13 @@ struct Reactions {
   }
 };
 
+/// One open contact, for force-chain snapshots.
+struct ContactRecord {
+  int a, b;       ///< disk a; disk b >= 0, or -1 left wall, -2 right wall, -3 floor, -4 beam
+  double x, y;    ///< contact point (m)
+  double fn, ft;  ///< normal and tangential force on a (N), ft along t = (-n_y, n_x)
+};
+
 /// Result of one coupling window.
 struct WindowResult {
   Reactions reactions;   ///< averaged over the window's DEM steps
@@ -92,6 +99,8 @@ class DemSystem {
   const NeighborList& neighbors() const { return nl_; }
 
   std::vector<ContactEvent> TakeEvents();
+  /// Every open contact with the forces of the last DEM step, in a fixed order.
+  std::vector<ContactRecord> Contacts() const;
   void SetCompliance(Eigen::MatrixXd G, double velocity_factor) {
     beam_.compliance = std::move(G);
     beam_.velocity_factor = velocity_factor;
@@ -140,6 +149,7 @@ class DemSystem {
   std::vector<double> beam_hist_;
   std::vector<char> in_contact_, beam_touch_;
   std::vector<SurfacePoint> cand_;
+  std::vector<std::array<double, 6>> beam_cf_;  ///< per disk: fx, fy on the disk, point, normal
   std::vector<ContactEvent> events_;
   Reactions react_, impulse_;
   double dt_stable_ = 0;

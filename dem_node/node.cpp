@@ -3,6 +3,7 @@
 #include <gleb/beam_model_t.hpp>
 #include <gleb/beam_state_t.hpp>
 #include <gleb/contact_load_t.hpp>
+#include <gleb/contact_snapshot_t.hpp>
 #include <gleb/dem_state_t.hpp>
 #include <gleb/node_status_t.hpp>
 #include <gleb/run_header_t.hpp>
@@ -179,11 +180,13 @@ class DemNode {
       dem_->PlaceInitial(Kin(beam_.at(0), false));
       placed_ = true;
       last_state_ = MakeState(0);
+      if (s_.IsSnapshotStep(0)) last_snap_ = MakeSnapshot(0);
     }
     contact_load_t l = MakeLoad(-1, dem_->CurrentLoad(Kin(beam_.at(0), false)), 0);
     bus_->Publish(Ch(kContactLoad), l);
     initial_load_sent_ = true;
     bus_->Publish(Ch(kDemState), *last_state_);
+    if (last_snap_ && last_snap_->step == 0) bus_->Publish(Ch(kContacts), *last_snap_);
   }
 
   contact_load_t MakeLoad(int64_t step, const Eigen::VectorXd& f, int contacts) {
@@ -235,6 +238,22 @@ class DemNode {
     return d;
   }
 
+  std::shared_ptr<contact_snapshot_t> MakeSnapshot(int64_t k) {
+    auto m = std::make_shared<contact_snapshot_t>();
+    m->step = k;
+    m->run_id = s_.run_id;
+    for (const ContactRecord& c : dem_->Contacts()) {
+      m->body_a.push_back(c.a);
+      m->body_b.push_back(c.b);
+      m->x.push_back(c.x);
+      m->y.push_back(c.y);
+      m->fn.push_back(c.fn);
+      m->ft.push_back(c.ft);
+    }
+    m->num_contacts = static_cast<int32_t>(m->fn.size());
+    return m;
+  }
+
   void OnStep(const step_cmd_t& c) {
     started_ = true;
     if (c.step <= done_step_) {  // already done: re-send the cached result, no recompute
@@ -242,6 +261,7 @@ class DemNode {
         bus_->Publish(Ch(kContactLoad), *last_load_);
         if (last_state_ && last_state_->step == c.step + 1)
           bus_->Publish(Ch(kDemState), *last_state_);
+        if (last_snap_ && last_snap_->step == c.step + 1) bus_->Publish(Ch(kContacts), *last_snap_);
       }
       return;
     }
@@ -289,6 +309,10 @@ class DemNode {
       last_state_ = MakeState(s + 1);
       bus_->Publish(Ch(kDemState), *last_state_);
     }
+    if (s_.IsSnapshotStep(s + 1)) {
+      last_snap_ = MakeSnapshot(s + 1);
+      bus_->Publish(Ch(kContacts), *last_snap_);
+    }
   }
 
   Bus* bus_;
@@ -305,6 +329,7 @@ class DemNode {
   bool want_record_ = false;
   std::shared_ptr<contact_load_t> last_load_;
   std::shared_ptr<dem_state_t> last_state_;
+  std::shared_ptr<contact_snapshot_t> last_snap_;
   std::vector<ContactEvent> pending_events_;
   std::optional<double> first_liftoff_;
   int contacts_ = 0;

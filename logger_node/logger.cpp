@@ -1,12 +1,16 @@
 #include "logger_node/logger.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <gleb/beam_state_t.hpp>
+#include <gleb/contact_snapshot_t.hpp>
 #include <gleb/dem_state_t.hpp>
 #include <gleb/node_status_t.hpp>
 #include <gleb/run_header_t.hpp>
 #include <gleb/step_cmd_t.hpp>
+#include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <memory>
 #include <optional>
@@ -24,15 +28,24 @@ using Clock = std::chrono::steady_clock;
 
 class LoggerNode {
  public:
+  /// bus may be null (offline replay): then nothing is published.
   LoggerNode(Bus* bus, const Scene& s) : bus_(bus), s_(s), drops_(kNode) {
-    inbox_ = bus->Subscribe({Ch(kHeader), Ch(kStep), Ch(kBeamState), Ch(kDemState)});
+    if (bus)
+      inbox_ =
+          bus->Subscribe({Ch(kHeader), Ch(kStep), Ch(kBeamState), Ch(kDemState), Ch(kContacts)});
   }
+
+  enum class Next { kGoOn, kHeartbeat, kStopOk, kStopFailed };
 
   int Run() {
     const auto hb = HeartbeatTimeout(s_);
     auto last_coord = Clock::now();
     try {
       Open();
+      if (!s_.lcm_log.empty()) {
+        log_ = std::make_unique<lcm::LogFile>(s_.lcm_log, "w");
+        if (!log_->good()) throw std::runtime_error("cannot write LCM log " + s_.lcm_log);
+      }
       for (;;) {
         auto m = inbox_->Pop(std::chrono::milliseconds(100));
         if (Clock::now() - last_flush_ > std::chrono::milliseconds(500)) Flush();
@@ -44,74 +57,20 @@ class LoggerNode {
           }
           continue;
         }
-        if (m->channel == Ch(kHeader)) {
-          run_header_t h;
-          if (!Decode(*m, &h) || h.run_id != s_.run_id) {
-            drops_.Drop(m->channel, "not a header of this run");
-            continue;
-          }
-          last_coord = Clock::now();
-          if (wrote_.count(0)) Status(node_status_t::READY, -1, "");
-        } else if (m->channel == Ch(kStep)) {
-          step_cmd_t c;
-          if (!Decode(*m, &c)) {
-            drops_.Drop(m->channel, "malformed");
-            continue;
-          }
-          if (c.run_id != s_.run_id) {
-            drops_.Drop(m->channel, "run id '" + c.run_id + "' is not this run's");
-            continue;
-          }
-          last_coord = Clock::now();
-          if (c.action == step_cmd_t::ACTION_STOP) {
-            Finish(c.ok != 0);
-            Status(node_status_t::DONE, last_k_, summary_);
-            return c.ok ? 0 : 1;
-          }
-        } else if (m->channel == Ch(kBeamState)) {
-          auto b = std::make_shared<beam_state_t>();
-          if (!Decode(*m, b.get())) {
-            drops_.Drop(m->channel, "malformed");
-            continue;
-          }
-          if (b->run_id != s_.run_id) {
-            drops_.Drop(m->channel, "run id '" + b->run_id + "' is not this run's");
-            continue;
-          }
-          if (b->num_nodes != s_.beam.elements + 1 ||
-              static_cast<int>(b->w.size()) != b->num_nodes) {
-            drops_.Drop(m->channel, "inconsistent array sizes");
-            continue;
-          }
-          if (!IsRecordStep(s_, b->step)) continue;
-          if (wrote_.count(b->step)) {  // a re-send: confirm again (the CONFIRM may be lost)
-            Status(node_status_t::CONFIRM, b->step, "");
-            continue;
-          }
-          beam_[b->step] = b;
-          TryWrite(b->step);
-        } else if (m->channel == Ch(kDemState)) {
-          auto d = std::make_shared<dem_state_t>();
-          if (!Decode(*m, d.get())) {
-            drops_.Drop(m->channel, "malformed");
-            continue;
-          }
-          if (d->run_id != s_.run_id) {
-            drops_.Drop(m->channel, "run id '" + d->run_id + "' is not this run's");
-            continue;
-          }
-          if (d->num_disks != static_cast<int>(s_.dem.disks.size()) ||
-              static_cast<int>(d->x.size()) != d->num_disks) {
-            drops_.Drop(m->channel, "inconsistent array sizes");
-            continue;
-          }
-          if (wrote_.count(d->step)) {
-            Status(node_status_t::CONFIRM, d->step, "");
-            continue;
-          }
-          dem_[d->step] = d;
-          TryWrite(d->step);
+        if (log_) {  // the complete record of what this logger saw, in event order
+          lcm::LogEvent e;
+          e.eventnum = events_++;
+          e.timestamp =
+              std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
+                  .count();
+          e.channel = m->channel;
+          e.datalen = static_cast<int32_t>(m->data.size());
+          e.data = m->data.data();
+          if (log_->writeEvent(&e) != 0) throw std::runtime_error("cannot write the LCM log");
         }
+        const Next n = Handle(*m);
+        if (n == Next::kHeartbeat) last_coord = Clock::now();
+        if (n == Next::kStopOk || n == Next::kStopFailed) return n == Next::kStopOk ? 0 : 1;
       }
     } catch (const std::exception& e) {
       Log(kNode, std::string("error: ") + e.what());
@@ -120,11 +79,99 @@ class LoggerNode {
     }
   }
 
+  /// Offline replay: every event of an LCM log, in file order, through the same handling as
+  /// live messages. Returns 0 if the log ends with the run's STOP (ok).
+  int Replay(const std::string& log_path) {
+    lcm::LogFile log(log_path, "r");
+    if (!log.good()) throw std::runtime_error("cannot read LCM log " + log_path);
+    Open();
+    const std::string prefix = Channel(s_.run_id, "");
+    for (const lcm::LogEvent* e = log.readNextEvent(); e; e = log.readNextEvent()) {
+      if (e->channel.rfind(prefix, 0) != 0) continue;  // other runs and other traffic
+      const auto* p = static_cast<const uint8_t*>(e->data);
+      const Next n = Handle(BusMessage{e->channel, std::vector<uint8_t>(p, p + e->datalen)});
+      if (n == Next::kStopOk || n == Next::kStopFailed) return n == Next::kStopOk ? 0 : 1;
+    }
+    Log(kNode, "the log ends without the run's STOP: the file is marked incomplete");
+    Finish(false);
+    return 1;
+  }
+
+  /// One message of the run.
+  Next Handle(const BusMessage& m) {
+    if (m.channel == Ch(kHeader)) {
+      run_header_t h;
+      if (!Decode(m, &h) || h.run_id != s_.run_id) {
+        drops_.Drop(m.channel, "not a header of this run");
+        return Next::kGoOn;
+      }
+      if (wrote_.count(0)) Status(node_status_t::READY, -1, "");
+      return Next::kHeartbeat;
+    }
+    if (m.channel == Ch(kStep)) {
+      step_cmd_t c;
+      if (!Decode(m, &c)) return Dropped(m, "malformed");
+      if (c.run_id != s_.run_id) return Dropped(m, "run id '" + c.run_id + "' is not this run's");
+      if (c.action == step_cmd_t::ACTION_STOP) {
+        Finish(c.ok != 0);
+        Status(node_status_t::DONE, last_k_, summary_);
+        return c.ok ? Next::kStopOk : Next::kStopFailed;
+      }
+      return Next::kHeartbeat;
+    }
+    if (m.channel == Ch(kBeamState)) {
+      auto b = std::make_shared<beam_state_t>();
+      if (!Decode(m, b.get())) return Dropped(m, "malformed");
+      if (b->run_id != s_.run_id) return Dropped(m, "run id '" + b->run_id + "' is not this run's");
+      if (b->num_nodes != s_.beam.elements + 1 || static_cast<int>(b->w.size()) != b->num_nodes)
+        return Dropped(m, "inconsistent array sizes");
+      if (!IsRecordStep(s_, b->step)) return Next::kGoOn;
+      if (wrote_.count(b->step)) {  // a re-send: confirm again (the CONFIRM may be lost)
+        Status(node_status_t::CONFIRM, b->step, "");
+        return Next::kGoOn;
+      }
+      beam_[b->step] = b;
+      TryWrite(b->step);
+      return Next::kGoOn;
+    }
+    if (m.channel == Ch(kDemState)) {
+      auto d = std::make_shared<dem_state_t>();
+      if (!Decode(m, d.get())) return Dropped(m, "malformed");
+      if (d->run_id != s_.run_id) return Dropped(m, "run id '" + d->run_id + "' is not this run's");
+      if (d->num_disks != static_cast<int>(s_.dem.disks.size()) ||
+          static_cast<int>(d->x.size()) != d->num_disks)
+        return Dropped(m, "inconsistent array sizes");
+      if (wrote_.count(d->step)) {
+        Status(node_status_t::CONFIRM, d->step, "");
+        return Next::kGoOn;
+      }
+      dem_[d->step] = d;
+      TryWrite(d->step);
+      return Next::kGoOn;
+    }
+    if (m.channel == Ch(kContacts)) {
+      auto c = std::make_shared<contact_snapshot_t>();
+      if (!Decode(m, c.get())) return Dropped(m, "malformed");
+      if (c->run_id != s_.run_id) return Dropped(m, "run id '" + c->run_id + "' is not this run's");
+      if (static_cast<int>(c->fn.size()) != c->num_contacts) return Dropped(m, "bad sizes");
+      if (wrote_.count(c->step) || !s_.IsSnapshotStep(c->step)) return Next::kGoOn;
+      snaps_[c->step] = c;
+      TryWrite(c->step);
+      return Next::kGoOn;
+    }
+    return Next::kGoOn;
+  }
+
  private:
   std::string Ch(const char* n) const { return Channel(s_.run_id, n); }
 
   void Status(int8_t state, int64_t step, const std::string& text) {
-    PublishStatus(bus_, s_, kNode, state, step, text, drops_.count());
+    if (bus_) PublishStatus(bus_, s_, kNode, state, step, text, drops_.count());
+  }
+
+  Next Dropped(const BusMessage& m, const std::string& why) {
+    drops_.Drop(m.channel, why);
+    return Next::kGoOn;
   }
 
   void Open() {
@@ -159,6 +206,11 @@ class LoggerNode {
       std::vector<double> r;
       for (const auto& d : s_.dem.disks) r.push_back(d.radius);
       h5::WriteVector(f, "/dem/radius", r);
+      std::vector<double> mass;
+      for (const auto& d : s_.dem.disks)
+        mass.push_back(d.density * M_PI * d.radius * d.radius * d.thickness);
+      h5::WriteVector(f, "/dem/mass", mass);
+      h5::WriteAttr(f, "/dem/mass", "units", std::string("kg"));
       h5::WriteAttr(f, "/dem/radius", "units", std::string("m"));
       for (const char* n : {"x", "y", "phi", "vx", "vy", "omega"}) {
         const std::string p = std::string("/dem/") + n;
@@ -193,6 +245,12 @@ class LoggerNode {
     if (bi == beam_.end()) return;
     auto di = dem_.find(k);
     if (s_.needs_dem() && di == dem_.end()) return;
+    auto si = snaps_.find(k);
+    if (s_.IsSnapshotStep(k) && si == snaps_.end()) return;
+    if (si != snaps_.end()) {
+      WriteSnapshot(k, *si->second, *di->second);
+      snaps_.erase(snaps_.begin(), snaps_.upper_bound(k));
+    }
     const beam_state_t& b = *bi->second;
     Append("/beam/time", s_.time(k));
     Append("/beam/step", static_cast<double>(k));
@@ -228,6 +286,28 @@ class LoggerNode {
     if (k == 0) Status(node_status_t::CONFIRM, 0, "");
   }
 
+  void WriteSnapshot(int64_t k, const contact_snapshot_t& c, const dem_state_t& d) {
+    const hid_t f = file_->id();
+    char name[64];
+    std::snprintf(name, sizeof name, "/chains/snapshot_%04d", snapshots_++);
+    h5::MakeGroups(f, name);
+    const std::string g = name;
+    h5::WriteAttr(f, g, "time", s_.time(k));
+    h5::WriteAttr(f, g, "step", static_cast<double>(k));
+    h5::WriteVector(f, g + "/body_a", c.body_a);
+    h5::WriteVector(f, g + "/body_b", c.body_b);
+    h5::WriteVector(f, g + "/x", c.x);
+    h5::WriteVector(f, g + "/y", c.y);
+    h5::WriteVector(f, g + "/fn", c.fn);
+    h5::WriteVector(f, g + "/ft", c.ft);
+    h5::WriteVector(f, g + "/disk_x", d.x);
+    h5::WriteVector(f, g + "/disk_y", d.y);
+    h5::WriteVector(f, g + "/disk_phi", d.phi);
+    std::vector<double> r;
+    for (const auto& k2 : s_.dem.disks) r.push_back(k2.radius);
+    h5::WriteVector(f, g + "/disk_r", r);
+  }
+
   void Flush() {
     if (file_) file_->Flush();
     last_flush_ = Clock::now();
@@ -237,7 +317,10 @@ class LoggerNode {
     if (!file_) return;
     const hid_t f = file_->id();
     std::vector<double> gaps;
-    for (int64_t k = 0; k <= std::min(last_k_, s_.num_steps); ++k)
+    // After the run's STOP every recorded state of the run is expected; otherwise those up to
+    // the last one that arrived.
+    const int64_t upto = ok ? s_.num_steps : std::min(last_k_, s_.num_steps);
+    for (int64_t k = 0; k <= upto; ++k)
       if (IsRecordStep(s_, k) && !wrote_.count(k)) gaps.push_back(static_cast<double>(k));
     h5::MakeGroups(f, "/gaps");
     h5::WriteVector(f, "/gaps/step", gaps);
@@ -262,6 +345,10 @@ class LoggerNode {
   std::map<std::string, h5::Series> series_;
   std::map<int64_t, std::shared_ptr<beam_state_t>> beam_;
   std::map<int64_t, std::shared_ptr<dem_state_t>> dem_;
+  std::map<int64_t, std::shared_ptr<contact_snapshot_t>> snaps_;
+  int snapshots_ = 0;
+  std::unique_ptr<lcm::LogFile> log_;
+  int64_t events_ = 0;
   std::set<int64_t> wrote_;
   int64_t last_k_ = -1;
   std::optional<double> first_liftoff_;
@@ -274,6 +361,11 @@ class LoggerNode {
 int RunLoggerNode(Bus* bus, const Scene& scene) {
   LoggerNode n(bus, scene);
   return n.Run();
+}
+
+int ReplayLog(const std::string& log_path, const Scene& scene) {
+  LoggerNode n(nullptr, scene);
+  return n.Replay(log_path);
 }
 
 }  // namespace gleb::logger

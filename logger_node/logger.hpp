@@ -12,4 +12,8 @@ namespace gleb::logger {
 
 int RunLoggerNode(Bus* bus, const Scene& scene);
 
+/// Offline: reads an LCM log of the run (lcm-logger's, or the logger's own output.lcm_log) and
+/// writes the HDF5 file the live logger would have written, from the same message handling.
+int ReplayLog(const std::string& log_path, const Scene& scene);
+
 }  // namespace gleb::logger

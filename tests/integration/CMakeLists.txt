@@ -10,3 +10,8 @@ target_compile_definitions(implementations_test PRIVATE GLEB_SOURCE_DIR="${CMAKE
 gleb_add_test(NAME layer_test SOURCES layer_test.cpp LIBS gleb_inprocess_lib gleb_common
               LABELS integration TIMEOUT 900)
 target_compile_definitions(layer_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gleb_add_test(NAME replay_test SOURCES replay_test.cpp LIBS gleb_inprocess_lib gleb_logger gleb_common
+              LABELS integration TIMEOUT 300)
+target_compile_definitions(replay_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           GLEB_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(replay_test logger_node)
