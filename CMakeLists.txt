@@ -57,6 +57,7 @@ add_subdirectory(fem_node)
 add_subdirectory(dem_node)
 add_subdirectory(coordinator)
 add_subdirectory(logger_node)
+add_subdirectory(analysis)
 add_subdirectory(tools)
 add_subdirectory(launch)
 

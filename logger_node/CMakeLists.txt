@@ -1,6 +1,6 @@
 add_library(gleb_logger logger.cpp)
 gleb_target_defaults(gleb_logger)
-target_link_libraries(gleb_logger PUBLIC gleb_common)
+target_link_libraries(gleb_logger PUBLIC gleb_common PRIVATE gleb_spectrum)
 add_executable(logger_node main.cpp)
 gleb_target_defaults(logger_node)
 target_link_libraries(logger_node PRIVATE gleb_logger CLI11::CLI11)

@@ -16,6 +16,7 @@
 #include <optional>
 #include <set>
 
+#include "analysis/spectrum.hpp"
 #include "common/h5.hpp"
 #include "common/node_util.hpp"
 
@@ -252,6 +253,11 @@ class LoggerNode {
       snaps_.erase(snaps_.begin(), snaps_.upper_bound(k));
     }
     const beam_state_t& b = *bi->second;
+    if (s_.spectrum && k % s_.record_every == 0 && s_.time(k) >= s_.spectrum_from - 1e-12) {
+      double mean = 0;
+      for (double v : b.w) mean += v;
+      mean_w_.push_back(mean / static_cast<double>(b.w.size()));
+    }
     Append("/beam/time", s_.time(k));
     Append("/beam/step", static_cast<double>(k));
     Append("/beam/w", b.w);
@@ -308,6 +314,32 @@ class LoggerNode {
     h5::WriteVector(f, g + "/disk_r", r);
   }
 
+  /// Spectrum of the mean vertical displacement of all beam nodes (SPEC §6), mean removed,
+  /// Hann window, zero-padded, peak refined by interpolation (analysis/spectrum.hpp).
+  void WriteSpectrum(hid_t f, bool complete) {
+    if (!complete || mean_w_.size() < static_cast<size_t>(analysis::kMinSpectrumSamples)) {
+      Log(kNode, "no spectrum: " + std::string(complete ? "too few samples" : "states missing"));
+      return;
+    }
+    const analysis::Spectrum sp = analysis::AmplitudeSpectrum(mean_w_, s_.output_interval);
+    h5::MakeGroups(f, "/spectrum");
+    h5::WriteVector(f, "/spectrum/frequency", sp.frequency);
+    h5::WriteAttr(f, "/spectrum/frequency", "units", std::string("Hz"));
+    h5::WriteVector(f, "/spectrum/amplitude", sp.amplitude);
+    h5::WriteAttr(f, "/spectrum/amplitude", "units", std::string("m"));
+    h5::WriteAttr(f, "/spectrum", "signal",
+                  std::string("mean vertical displacement of all beam nodes, mean removed"));
+    h5::WriteAttr(f, "/spectrum", "window", sp.window);
+    h5::WriteAttr(f, "/spectrum", "zero_padding", static_cast<double>(sp.zero_padding));
+    h5::WriteAttr(f, "/spectrum", "n_signal", static_cast<double>(sp.n_signal));
+    h5::WriteAttr(f, "/spectrum", "n_fft", static_cast<double>(sp.n_fft));
+    h5::WriteAttr(f, "/spectrum", "df", sp.df);
+    h5::WriteAttr(f, "/spectrum", "t_from", s_.spectrum_from);
+    h5::WriteAttr(f, "/spectrum", "peak_frequency", sp.peak_frequency);
+    h5::WriteAttr(f, "/spectrum", "peak_amplitude", sp.peak_amplitude);
+    Log(kNode, "spectrum: peak at " + std::to_string(sp.peak_frequency) + " Hz");
+  }
+
   void Flush() {
     if (file_) file_->Flush();
     last_flush_ = Clock::now();
@@ -330,6 +362,7 @@ class LoggerNode {
     H5Adelete(f, "complete");
     h5::WriteAttr(f, "/", "complete", ok && gaps.empty() ? 1.0 : 0.0);
     h5::WriteAttr(f, "/", "messages_dropped", static_cast<double>(drops_.count()));
+    if (s_.spectrum) WriteSpectrum(f, gaps.empty());
     summary_ = "wrote " + std::to_string(wrote_.size()) + " states to " + s_.output_file + ", " +
                std::to_string(gaps.size()) + " gaps";
     series_.clear();
@@ -347,6 +380,7 @@ class LoggerNode {
   std::map<int64_t, std::shared_ptr<dem_state_t>> dem_;
   std::map<int64_t, std::shared_ptr<contact_snapshot_t>> snaps_;
   int snapshots_ = 0;
+  std::vector<double> mean_w_;
   std::unique_ptr<lcm::LogFile> log_;
   int64_t events_ = 0;
   std::set<int64_t> wrote_;

@@ -1,0 +1,226 @@
+// gleb_analyze: the free-vibration analysis of a run (SPEC §5.4, §6): the amplitude spectrum of
+// the mean vertical displacement of all beam nodes, its resonant (peak) frequency compared with
+// the mass-loaded clamped-clamped beam f0 / sqrt(1 + mu), and the midspan deflection history.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "analysis/spectrum.hpp"
+#include "common/h5.hpp"
+#include "common/scene.hpp"
+
+namespace {
+
+using gleb::analysis::Spectrum;
+
+std::vector<double> ReadDataset(hid_t id, const std::string& file, const std::string& path,
+                                std::vector<int64_t>* dims) {
+  if (!gleb::h5::Exists(id, path)) throw std::runtime_error(file + ": missing dataset " + path);
+  return gleb::h5::Read(id, path, dims);
+}
+
+std::string JsonString(const std::string& s) {
+  std::string o = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", c);
+      o += b;
+    } else {
+      o += c;
+    }
+  }
+  return o + "\"";
+}
+
+struct Result {
+  std::string file, run_id;
+  int disks = 0;
+  double beam_mass = 0, disk_mass = 0, mu = 0, f0 = 0, f_loaded = 0;
+  std::string boundary;
+  double t_from = 0, t_to = 0, dt = 0;
+  bool dropped_last = false;
+  Spectrum spectrum;
+  double midspan_x = 0, mid_min = 0, mid_max = 0, mid_mean = 0, mid_final = 0;  // m
+};
+
+Result Analyze(const std::string& path, double from, const gleb::analysis::SpectrumOptions& opt) {
+  Result r;
+  r.file = path;
+  auto f = gleb::h5::File::Open(path);
+  const hid_t id = f.id();
+  std::vector<int64_t> dt_dims, w_dims;
+  const auto time = ReadDataset(id, path, "/beam/time", &dt_dims);
+  const auto w = ReadDataset(id, path, "/beam/w", &w_dims);
+  if (w_dims.size() != 2 || w_dims[1] < 1)
+    throw std::runtime_error(path + ": /beam/w is not a (rows x nodes) dataset");
+  const int64_t rows = w_dims[0];
+  const int nodes = static_cast<int>(w_dims[1]);
+  if (static_cast<int64_t>(time.size()) != rows)
+    throw std::runtime_error(path + ": /beam/time has " + std::to_string(time.size()) +
+                             " rows but /beam/w has " + std::to_string(rows));
+  if (H5Aexists(id, "scene_text") <= 0)
+    throw std::runtime_error(path + ": missing root attribute scene_text");
+  std::string scene_path = path + ":scene_text";
+  if (H5Aexists(id, "scene_path") > 0) scene_path = gleb::h5::ReadAttrString(id, "/", "scene_path");
+  if (H5Aexists(id, "run_id") > 0) r.run_id = gleb::h5::ReadAttrString(id, "/", "run_id");
+  const gleb::Scene scene =
+      gleb::ParseScene(gleb::h5::ReadAttrString(id, "/", "scene_text"), scene_path);
+
+  // Mass ratio: disks / beam, each disk a cylinder of its thickness (SPEC §1, §5).
+  const gleb::BeamSpec& b = scene.beam;
+  r.beam_mass = b.density * b.length * b.thickness * b.depth;
+  if (scene.has_dem)
+    for (const auto& d : scene.dem.disks) {
+      r.disk_mass += d.density * std::numbers::pi * d.radius * d.radius * d.thickness;
+      ++r.disks;
+    }
+  r.mu = r.disk_mass / r.beam_mass;
+  r.boundary = b.boundary;
+  r.f0 = gleb::analysis::ClampedClampedFirstFrequency(b);
+  r.f_loaded = gleb::analysis::MassLoadedFrequency(r.f0, r.mu);
+
+  // Rows at t >= from, uniformly spaced. The logger appends the last state even when it falls
+  // between two output intervals: such a short last step is left out.
+  int64_t i0 = 0;
+  while (i0 < rows && time[i0] < from - 1e-12) ++i0;
+  int64_t i1 = rows;  // one past the last row used
+  const auto need = [&](int64_t min) {
+    if (i1 - i0 < min)
+      throw std::runtime_error(path + ": too few samples: " + std::to_string(i1 - i0) +
+                               " uniformly spaced states at t >= " + std::to_string(from) +
+                               " s; the spectrum needs at least " +
+                               std::to_string(gleb::analysis::kMinSpectrumSamples));
+  };
+  need(3);
+  r.dt = time[i0 + 1] - time[i0];
+  if (!(r.dt > 0)) throw std::runtime_error(path + ": /beam/time does not increase");
+  const double tol = 1e-6 * r.dt;
+  if (std::abs(time[i1 - 1] - time[i1 - 2] - r.dt) > tol) {
+    --i1;
+    r.dropped_last = true;
+  }
+  need(gleb::analysis::kMinSpectrumSamples);
+  for (int64_t i = i0 + 1; i < i1; ++i)
+    if (std::abs(time[i] - time[i - 1] - r.dt) > tol)
+      throw std::runtime_error(path + ": non-uniform sampling at t = " + std::to_string(time[i]) +
+                               " s (step " + std::to_string(time[i] - time[i - 1]) + " s, not " +
+                               std::to_string(r.dt) + " s): missing states?");
+  r.t_from = time[i0];
+  r.t_to = time[i1 - 1];
+
+  const std::vector<double> rows_used(w.begin() + i0 * nodes, w.begin() + i1 * nodes);
+  r.spectrum = gleb::analysis::AmplitudeSpectrum(
+      gleb::analysis::MeanBeamDisplacement(rows_used, nodes), r.dt, opt);
+
+  // Midspan: the node nearest x = L / 2 (node positions from /beam/x when recorded).
+  int mid = nodes / 2;
+  r.midspan_x = nodes > 1 ? b.length * mid / (nodes - 1) : 0;
+  if (gleb::h5::Exists(id, "/beam/x")) {
+    const auto x = gleb::h5::Read(id, "/beam/x");
+    if (static_cast<int>(x.size()) == nodes) {
+      for (int j = 0; j < nodes; ++j)
+        if (std::abs(x[j] - 0.5 * b.length) < std::abs(x[mid] - 0.5 * b.length)) mid = j;
+      r.midspan_x = x[mid];
+    }
+  }
+  r.mid_min = r.mid_max = w[i0 * nodes + mid];
+  double sum = 0;
+  for (int64_t i = i0; i < i1; ++i) {
+    const double v = w[i * nodes + mid];
+    r.mid_min = std::min(r.mid_min, v);
+    r.mid_max = std::max(r.mid_max, v);
+    sum += v;
+  }
+  r.mid_mean = sum / static_cast<double>(i1 - i0);
+  r.mid_final = w[(i1 - 1) * nodes + mid];
+  return r;
+}
+
+void PrintText(const Result& r) {
+  const Spectrum& s = r.spectrum;
+  std::printf("file %s%s%s\n", r.file.c_str(), r.run_id.empty() ? "" : ", run ", r.run_id.c_str());
+  std::printf("beam mass %.6e kg, %d disks of mass %.6e kg: mass ratio mu = %.4f\n", r.beam_mass,
+              r.disks, r.disk_mass, r.mu);
+  std::printf("f0 (beam alone, clamped-clamped closed form) = %.4f Hz%s%s\n", r.f0,
+              r.boundary == "clamped-clamped" ? "" : "; NOTE: the scene's boundary is ",
+              r.boundary == "clamped-clamped" ? "" : r.boundary.c_str());
+  std::printf("f0 / sqrt(1 + mu) = %.4f Hz\n", r.f_loaded);
+  std::printf("analysed interval: t in [%.6g, %.6g] s, %d samples every %.6g s%s\n", r.t_from,
+              r.t_to, s.n_signal, r.dt,
+              r.dropped_last ? " (last state off the output grid left out)" : "");
+  std::printf(
+      "spectrum of the mean displacement of all beam nodes: %s window, zero padding %d "
+      "(n_fft %d), bin %.6g Hz, resolution 1/T %.6g Hz\n",
+      s.window.c_str(), s.zero_padding, s.n_fft, s.df, 1.0 / (s.n_signal * r.dt));
+  const double diff = s.peak_frequency - r.f_loaded;
+  std::printf("resonant (peak) frequency = %.4f Hz, amplitude %.6e m\n", s.peak_frequency,
+              s.peak_amplitude);
+  std::printf("difference from f0 / sqrt(1 + mu): %+.4f Hz (%+.2f %%)\n", diff,
+              100.0 * diff / r.f_loaded);
+  std::printf(
+      "midspan (x = %.6g m) deflection over the interval: min %.6f mm, max %.6f mm, mean %.6f mm, "
+      "final %.6f mm\n",
+      r.midspan_x, 1e3 * r.mid_min, 1e3 * r.mid_max, 1e3 * r.mid_mean, 1e3 * r.mid_final);
+}
+
+void PrintJson(const Result& r) {
+  const Spectrum& s = r.spectrum;
+  const double diff = s.peak_frequency - r.f_loaded;
+  std::printf(
+      "{\"file\": %s, \"run_id\": %s, \"beam_mass_kg\": %.10g, \"disks\": %d, "
+      "\"disk_mass_kg\": %.10g, \"mass_ratio\": %.10g, \"boundary\": %s, \"f0_hz\": %.10g, "
+      "\"f_mass_loaded_hz\": %.10g, \"interval_s\": [%.10g, %.10g], \"samples\": %d, "
+      "\"dt_s\": %.10g, \"dropped_last_state\": %s, \"window\": %s, \"zero_padding\": %d, "
+      "\"n_fft\": %d, \"df_hz\": %.10g, \"peak_frequency_hz\": %.10g, \"peak_amplitude_m\": "
+      "%.10g, \"difference_hz\": %.10g, \"difference_percent\": %.10g, \"midspan\": {\"x_m\": "
+      "%.10g, \"min_mm\": %.10g, \"max_mm\": %.10g, \"mean_mm\": %.10g, \"final_mm\": %.10g}}\n",
+      JsonString(r.file).c_str(), JsonString(r.run_id).c_str(), r.beam_mass, r.disks, r.disk_mass,
+      r.mu, JsonString(r.boundary).c_str(), r.f0, r.f_loaded, r.t_from, r.t_to, s.n_signal, r.dt,
+      r.dropped_last ? "true" : "false", JsonString(s.window).c_str(), s.zero_padding, s.n_fft,
+      s.df, s.peak_frequency, s.peak_amplitude, diff, 100.0 * diff / r.f_loaded, r.midspan_x,
+      1e3 * r.mid_min, 1e3 * r.mid_max, 1e3 * r.mid_mean, 1e3 * r.mid_final);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "gleb_analyze: resonant frequency of a run (FFT of the mean beam displacement) against "
+      "the mass-loaded beam, and its midspan deflection"};
+  std::string path;
+  double from = 0;
+  bool json = false;
+  gleb::analysis::SpectrumOptions opt;
+  app.add_option("file", path, "HDF5 file written by logger_node")->required();
+  app.add_option("--from", from, "analyse the states at t >= this (s)")->capture_default_str();
+  app.add_option("--window", opt.window, "spectral window")
+      ->check(CLI::IsMember({"hann", "rect"}))
+      ->capture_default_str();
+  app.add_option("--zero-padding", opt.zero_padding, "n_fft = next power of two >= this x samples")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  app.add_option("--f-min", opt.f_min, "ignore peaks below this frequency (Hz)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_flag("--json", json, "print the results as one JSON object");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const Result r = Analyze(path, from, opt);
+    if (json)
+      PrintJson(r);
+    else
+      PrintText(r);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gleb_analyze: %s\n", e.what());
+    return 1;
+  }
+}
