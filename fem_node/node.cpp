@@ -306,7 +306,9 @@ class FemNode {
     if (!want_) return;
     const int64_t s = *want_, need = NeededLoad(s);
     Eigen::VectorXd fc;
-    if (need < 0) {
+    if (!s_.needs_dem()) {
+      fc = Eigen::VectorXd::Zero(model_.num_full_dof());  // a beam alone: no contact load
+    } else if (need < 0) {
       fc = initial_load_;  // parallel STEP 0: CONTACT_LOAD -1, the load at t = 0
     } else {
       auto it = loads_in_.find(need);

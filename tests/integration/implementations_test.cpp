@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/h5.hpp"
 #include "common/scene.hpp"
 #include "launch/inprocess.hpp"
 #include "tests/reference/validation_compare.hpp"
@@ -125,6 +126,29 @@ TEST(Implementations, CentralDifferenceAboveItsCriticalStepIsRefusedWithTheLimit
   EXPECT_NE(rc, 0);
   EXPECT_NE(err.find("exceeds the critical step"), std::string::npos) << err;
   EXPECT_NE(err.find("6.38"), std::string::npos) << err;
+}
+
+TEST(Implementations, BeamAloneRunsWithoutDemAndRingsAtItsFirstFrequency) {
+  // No [dem]: only fem_node and logger_node run. Undamped (newmark-average) release from rest
+  // under a constant midspan load: the midspan oscillates about P L^3/(192 EI) between 0 and
+  // twice that, at f1 = 89.0637 Hz (closed form); the logger's spectrum finds it (0.2 s,
+  // zero padding 8: interpolation error ~1e-4 of 1/T = 5 Hz).
+  const std::string sc = Scene("beam_alone", "beam_alone", {});
+  const struct Scene s = LoadScene(sc);
+  ASSERT_FALSE(s.needs_dem());
+  ASSERT_EQ(RunScene(sc), 0);
+  auto f = h5::File::Open(s.output_file);
+  const double peak = h5::ReadAttrDouble(f.id(), "/spectrum", "peak_frequency");
+  const auto w = h5::Read(f.id(), "/beam/w");
+  double lo = 0;
+  for (size_t i = 25; i < w.size(); i += 51) lo = std::min(lo, w[i]);
+  const double EI = 103e9 * 2.5e-4 * std::pow(2.5e-4, 3) / 12, stat = 1e-3 * 1e-3 / (192 * EI);
+  std::printf(
+      "beam alone: peak %.4f Hz (closed form 89.0637), largest deflection %.4e m = "
+      "%.4f x static\n",
+      peak, -lo, -lo / stat);
+  EXPECT_NEAR(peak / 89.0637, 1.0, 1e-3);
+  EXPECT_NEAR(-lo / stat, 2.0, 0.05);  // higher modes add a few % to the first peak
 }
 
 }  // namespace
