@@ -31,9 +31,12 @@ class LoggerNode {
  public:
   /// bus may be null (offline replay): then nothing is published.
   LoggerNode(Bus* bus, const Scene& s) : bus_(bus), s_(s), drops_(kNode) {
-    if (bus)
-      inbox_ =
-          bus->Subscribe({Ch(kHeader), Ch(kStep), Ch(kBeamState), Ch(kDemState), Ch(kContacts)});
+    // With an LCM log the contact loads are recorded too, so that a log can stand in for the
+    // DEM node later (tools/fem_replay.cpp).
+    std::vector<std::string> ch = {Ch(kHeader), Ch(kStep), Ch(kBeamState), Ch(kDemState),
+                                   Ch(kContacts)};
+    if (!s.lcm_log.empty()) ch.push_back(Ch(kContactLoad));
+    if (bus) inbox_ = bus->Subscribe(ch);
   }
 
   enum class Next { kGoOn, kHeartbeat, kStopOk, kStopFailed };

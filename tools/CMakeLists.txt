@@ -10,3 +10,7 @@ target_link_libraries(gleb_inspect PRIVATE gleb_common CLI11::CLI11)
 add_executable(gleb_analyze analyze.cpp)
 gleb_target_defaults(gleb_analyze)
 target_link_libraries(gleb_analyze PRIVATE gleb_spectrum gleb_common CLI11::CLI11)
+add_executable(gleb_fem_replay fem_replay.cpp)
+gleb_target_defaults(gleb_fem_replay)
+target_link_libraries(gleb_fem_replay PRIVATE gleb_coordinator gleb_fem_node gleb_logger
+                      CLI11::CLI11)

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -145,6 +147,54 @@ TEST(Replay, ThroughTheBusIntoALiveLoggerReportsGapsInsteadOfHidingThem) {
       EXPECT_GT(rows_bus, 0u);
     }
   }
+}
+
+TEST(Replay, RecordedContactLoadsDriveAnotherFemImplementationOffline) {
+  // The soft validation disk for 0.1 s, recorded with the logger's own LCM log; the log then
+  // stands in for the DEM node (tools/fem_replay.cpp). The same implementation reproduces the
+  // live beam bitwise; newmark-average on the same loads differs by its integration error
+  // (first- against second-order scheme at window 2e-5 s: measured 0.13 % of the midspan's
+  // peak-to-peak; asserted 1 %).
+  const fs::path dir = fs::temp_directory_path() / ("gleb_femreplay_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ifstream in(std::string(GLEB_SOURCE_DIR) + "/scenes/validation_soft.toml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string t = ss.str();
+  t.replace(t.find("duration = 1.0"), 14, "duration = 0.1");
+  const std::string live = (dir / "live.h5").string(), log = (dir / "run.lcmlog").string();
+  t.replace(t.find("file = \"out/validation_soft.h5\""), 31,
+            "file = \"" + live + "\"\nlcm_log = \"" + log + "\"");
+  const std::string sc = (dir / "soft.toml").string();
+  std::ofstream(sc) << t;
+  {
+    Bus bus("memq://");
+    ASSERT_EQ(RunInProcess(&bus, LoadScene(sc), false), 0);
+  }
+  const std::string tool = std::string(GLEB_BUILD_DIR) + "/tools/gleb_fem_replay";
+  const std::string same = (dir / "same.h5").string(), na = (dir / "na.h5").string();
+  ASSERT_EQ(std::system(
+                (tool + " " + log + " --scene " + sc + " --out " + same + " 2>/dev/null").c_str()),
+            0);
+  ASSERT_EQ(std::system((tool + " " + log + " --scene " + sc +
+                         " --implementation newmark-average --out " + na + " 2>/dev/null")
+                            .c_str()),
+            0);
+  const auto a = All(live), b = All(same), c = All(na);
+  for (const char* k : {"/beam/w", "/beam/theta", "/beam/w_dot", "/dem/y"})
+    EXPECT_TRUE(a.at(k) == b.at(k)) << k;
+  double lo = 1e9, hi = -1e9, err = 0;
+  const auto& w = a.at("/beam/w");
+  const auto& wn = c.at("/beam/w");
+  for (size_t i = 25; i < w.size(); i += 51) {
+    lo = std::min(lo, w[i]);
+    hi = std::max(hi, w[i]);
+    err = std::max(err, std::fabs(w[i] - wn[i]));
+  }
+  std::printf("newmark-average on the recorded loads: %.3f %% of the midspan peak-to-peak\n",
+              100 * err / (hi - lo));
+  EXPECT_LT(err, 0.01 * (hi - lo));
+  EXPECT_GT(err, 0.0);  // a different scheme: not the same numbers
 }
 
 }  // namespace
