@@ -20,8 +20,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 const char* kNode = "coordinator";
 
-/// Header fields of the messages the coordinator reads; decoded from the front of the bytes
-/// would be cheaper, but LCM has no partial decode: the full decode is ~1 us here.
+/// The lockstep clock (see coordinator.hpp). Results are recognised by decoding the whole
+/// message (LCM has no partial decode; ~1 us for the beam state here).
 class Coordinator {
  public:
   Coordinator(Bus* bus, const Scene& s, const CoordinatorOptions& o)

@@ -136,9 +136,6 @@ class FemNode {
     bm_.half_thickness = 0.5 * s_.beam.thickness;
     bm_.num_dof = 0;
     bm_.velocity_factor = 0;  // known once the integrator is initialised (FillCompliance)
-    if (compliant_ && integ_->Compliance().size() == 0) {
-      // Compliance of the free DOFs only, expanded to full DOFs (constrained rows are 0).
-    }
   }
 
   void FillCompliance() {
