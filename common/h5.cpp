@@ -105,29 +105,27 @@ double ReadAttrDouble(hid_t file, const std::string& object, const std::string& 
   return v;
 }
 
-void WriteVector(hid_t file, const std::string& path, const std::vector<double>& v) {
-  hsize_t d = v.size();
+namespace {
+/// A fixed 1D dataset of `file_type`, written from memory of `mem_type`.
+void Write1D(hid_t file, const std::string& path, hid_t file_type, hid_t mem_type, const void* data,
+             size_t n) {
+  hsize_t d = n;
   hid_t sp = H5Screate_simple(1, &d, nullptr);
-  hid_t ds = CheckId(
-      H5Dcreate2(file, path.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-      "create " + path);
-  if (!v.empty())
-    Check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
-          "write " + path);
+  hid_t ds =
+      CheckId(H5Dcreate2(file, path.c_str(), file_type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+              "create " + path);
+  if (n) Check(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + path);
   H5Dclose(ds);
   H5Sclose(sp);
 }
+}  // namespace
+
+void WriteVector(hid_t file, const std::string& path, const std::vector<double>& v) {
+  Write1D(file, path, H5T_NATIVE_DOUBLE, H5T_NATIVE_DOUBLE, v.data(), v.size());
+}
 
 void WriteVector(hid_t file, const std::string& path, const std::vector<int32_t>& v) {
-  hsize_t d = v.size();
-  hid_t sp = H5Screate_simple(1, &d, nullptr);
-  hid_t ds = CheckId(
-      H5Dcreate2(file, path.c_str(), H5T_STD_I32LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-      "create " + path);
-  if (!v.empty())
-    Check(H5Dwrite(ds, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write " + path);
-  H5Dclose(ds);
-  H5Sclose(sp);
+  Write1D(file, path, H5T_STD_I32LE, H5T_NATIVE_INT32, v.data(), v.size());
 }
 
 Series::Series(hid_t file, const std::string& path, int width, const std::string& units)

@@ -145,14 +145,15 @@ struct DemSystem::Kernel {
                       (s.scene_.beam.youngs_modulus / (2 * (1 + s.scene_.beam.poisson_ratio)));
     Reactions& re = s.react_;
     re.left_x = re.left_y = re.right_x = re.right_y = re.floor_x = re.floor_y = 0;
-    std::vector<double>& wf = s.wall_force_;  // per disk and wall: fx, fy (on the disk)
-    wf.assign(6 * static_cast<size_t>(s.n_), 0.0);
+    std::vector<double>& wf = s.wall_force_;   // per disk and wall: fx, fy (on the disk)
+    wf.resize(6 * static_cast<size_t>(s.n_));  // every disk rewrites its 6 entries below
     bool bad = false;
     int bad_i = 0;
     double bad_xi = 0;
 #pragma omp parallel for schedule(static) num_threads(d.threads) if (d.threads > 1)
     for (int i = 0; i < s.n_; ++i) {
       const double x = s.q_[0][0][i], y = s.q_[1][0][i], r = s.r_[i];
+      std::fill_n(wf.begin() + 6 * static_cast<size_t>(i), 6, 0.0);
       for (int wi = 0; wi < 3; ++wi) {
         double xi, nx, ny;
         if (wi == 0) {
