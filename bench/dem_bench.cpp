@@ -2,6 +2,7 @@
 // layer, with and without rolling resistance, on 1 and 2 threads, printed side by side.
 // The beam is held straight and rigid (explicit beam kinematics = 0): this measures the DEM.
 //   build/bench/dem_bench [--steps N] [--settle N] [--integrator gear5|velocity-verlet]
+//                         [--disks 2385|159] [--threads 1|2] [--rolling 0|1]  (one case only)
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -67,12 +68,15 @@ Result Measure(const std::string& text, int settle, int steps) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int steps = 20000, settle = 20000;
+  int steps = 20000, settle = 20000, only_disks = 0, only_threads = 0, only_roll = -1;
   std::string integ = "gear5", src = GLEB_SOURCE_DIR;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--steps")) steps = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--settle")) settle = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--integrator")) integ = argv[i + 1];
+    if (!std::strcmp(argv[i], "--disks")) only_disks = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--threads")) only_threads = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--rolling")) only_roll = std::atoi(argv[i + 1]);
   }
   std::printf("DEM throughput, Table-1 layers, %s, dt from the scene, %d settle + %d timed steps\n",
               integ.c_str(), settle, steps);
@@ -80,12 +84,14 @@ int main(int argc, char** argv) {
               "Mpart-steps/s", "vs 1 thr", "contacts/dk", "rebuilds/step");
   double base2385[2] = {0, 0}, base159 = 0;
   for (int n : {2385, 159}) {
+    if (only_disks && n != only_disks) continue;
     std::string t = Read(src + "/scenes/layer_" + std::to_string(n) + ".toml");
     t = Set(t, "integrator =", "integrator = \"" + integ + "\"");
     for (int roll = 1; roll >= 0; --roll) {
+      if (only_roll >= 0 && roll != only_roll) continue;
       std::string tr = Set(t, "rolling =", roll ? "rolling = \"constant\"" : "rolling = \"none\"");
       for (int th : {1, 2}) {
-        if (n == 159 && th == 2) continue;
+        if ((n == 159 && th == 2) || (only_threads && th != only_threads)) continue;
         std::string tt = Set(tr, "dt =", "dt = 4e-7\nthreads = " + std::to_string(th));
         const Result r = Measure(tt, settle, steps);
         double ratio = 1;

@@ -2,12 +2,14 @@
 /// Contact sub-models (SPEC §2), composed per scene and resolved once at start (LAMMPS
 /// GRANULAR style): the force loop is a template over <Normal, Tangential, Rolling>, so a
 /// scene pays for no term it does not use.
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "dem_node/contact.hpp"
+#include "dem_node/fastmath.hpp"
 
 namespace gleb::dem {
 
@@ -38,16 +40,19 @@ struct NormalOut {
   double cn;     ///< dashpot coefficient used (N s/m)
 };
 
-/// 2D Hertz (Gerl & Zippelius as simplified in the paper), SPEC §2.
+// The laws below are branch-free (selects, no early returns) and call no libm function but
+// sqrt, so that the disk–disk loop vectorizes (dem_node/pair_kernel.hpp).
+
+/// 2D Hertz (Gerl & Zippelius as simplified in the paper), SPEC §2. Needs xi > 0.
 struct HertzNormal {
   static constexpr const char* kName = "hertz2d";
   static NormalOut Eval(const PairConst& p, const ModelConst& m, double xi, double xi_dot) {
-    const double iL = 1.0 / std::log(4.0 * p.rstar / xi);
+    const double iL = 1.0 / LogPos(4.0 * p.rstar / xi);
     const double fel = p.k0 * xi * iL;
     const double kn = p.k0 * iL * (1.0 + iL);
     const double cn = 2.0 * m.zeta * std::sqrt(p.mstar * kn);
-    double fn = fel + cn * xi_dot;
-    if (!m.attraction && fn < 0) fn = 0;
+    const double f = fel + cn * xi_dot;
+    const double fn = (!m.attraction & (f < 0)) ? 0.0 : f;
     return {fel, fn, kn, cn};
   }
   static double MaxOverlap(const PairConst& p) { return 4.0 * p.rstar / M_E; }
@@ -61,8 +66,8 @@ struct LinearNormal {
     const double kn = p.mstar * (M_PI * M_PI + m.ln_e * m.ln_e) / (m.tc * m.tc);
     const double cn = -2.0 * p.mstar * m.ln_e / m.tc;
     const double fel = kn * xi;
-    double fn = fel + cn * xi_dot;
-    if (!m.attraction && fn < 0) fn = 0;
+    const double f = fel + cn * xi_dot;
+    const double fn = (!m.attraction & (f < 0)) ? 0.0 : f;
     return {fel, fn, kn, cn};
   }
   static double MaxOverlap(const PairConst& p) { return p.rstar; }
@@ -88,25 +93,20 @@ struct MindlinTangential {
   static double Eval(const PairConst& p, const ModelConst& m, const NormalOut& n, double xi,
                      double vt, double dt, double* delta) {
     const double dmax = m.mu * xi * p.e_over_g * 0.25;
-    if (!(dmax > 0) || n.fn <= 0) {
-      *delta = 0;
-      return 0.0;
-    }
-    double d = *delta + vt * dt;
+    const bool on = std::min(dmax, n.fn) > 0;  // otherwise: no force, no history
+    const double d = *delta + vt * dt;
     const double ad = std::fabs(d);
     const double limit = m.mu * n.fn;
-    if (ad < dmax) {
-      const double idmax = 1.0 / dmax;
-      const double s = 1.0 - ad * idmax, rs = std::sqrt(s);
-      const double ftel = m.mu * n.fn_el * (1.0 - s * rs);
-      const double kt = 1.5 * m.mu * n.fn_el * idmax * rs;
-      double ft = -(std::copysign(ftel, d) + 2.0 * m.zeta * std::sqrt(p.mstar * kt) * vt);
-      if (std::fabs(ft) > limit) ft = std::copysign(limit, ft);
-      *delta = d;
-      return ft;
-    }
-    *delta = std::copysign(dmax, d);
-    return vt != 0 ? -std::copysign(limit, vt) : -std::copysign(limit, d);
+    const bool stick = ad < dmax;
+    const double idmax = 1.0 / (on ? dmax : 1.0);
+    const double s = stick ? 1.0 - ad * idmax : 0.0, rs = std::sqrt(s);
+    const double ftel = m.mu * n.fn_el * (1.0 - s * rs);
+    const double kt = 1.5 * m.mu * n.fn_el * idmax * rs;
+    const double fs = -(std::copysign(ftel, d) + 2.0 * m.zeta * std::sqrt(p.mstar * kt) * vt);
+    const double ft_stick = std::fabs(fs) > limit ? std::copysign(limit, fs) : fs;
+    const double ft_slide = -std::copysign(limit, vt != 0 ? vt : d);
+    *delta = on ? (stick ? d : std::copysign(dmax, d)) : 0.0;
+    return on ? (stick ? ft_stick : ft_slide) : 0.0;
   }
 };
 
@@ -118,14 +118,12 @@ struct LinearTangential {
                      double dt, double* delta) {
     const double kt = m.kt_ratio * n.kn;
     const double limit = m.mu * n.fn;
-    double d = *delta + vt * dt;
-    double ft = -kt * d - 2.0 * m.zeta * std::sqrt(p.mstar * kt) * vt;
-    if (std::fabs(ft) > limit) {  // slide: hold the spring at the cut-off
-      ft = vt != 0 ? -std::copysign(limit, vt) : std::copysign(limit, ft);
-      d = kt > 0 ? -ft / kt : 0;
-    }
-    *delta = d;
-    return ft;
+    const double d = *delta + vt * dt;
+    const double f = -kt * d - 2.0 * m.zeta * std::sqrt(p.mstar * kt) * vt;
+    const bool slide = std::fabs(f) > limit;  // slide: hold the spring at the cut-off
+    const double fsl = -std::copysign(limit, vt != 0 ? vt : -f);
+    *delta = slide ? (kt > 0 ? -fsl / (kt > 0 ? kt : 1.0) : 0.0) : d;
+    return slide ? fsl : f;
   }
 };
 

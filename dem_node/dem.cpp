@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "dem_node/pair_kernel.hpp"
+
 namespace gleb::dem {
 
 namespace {
@@ -37,7 +39,7 @@ struct RollConstant {
 
 /// One model combination: the disk–disk pair loop, the wall loop and the beam's contact law.
 struct DemSystem::Kernel {
-  void (*pairs)(DemSystem&, double t) = nullptr;
+  PairRangeFn range = nullptr;
   void (*walls)(DemSystem&, double t) = nullptr;
   NormalOut (*normal)(const PairConst&, const ModelConst&, double, double) = nullptr;
   double (*tangential)(const PairConst&, const ModelConst&, const NormalOut&, double, double,
@@ -45,152 +47,140 @@ struct DemSystem::Kernel {
   double (*max_overlap)(const PairConst&) = nullptr;
   bool roll = false;
 
-  /// Disk–disk contacts over the half neighbour list, pair forces stored per pair (SPEC §2,
-  /// paper eqs. 1–11); every pair is written by one thread, so any thread count gives the
-  /// same numbers.
-  template <class N, class T, class Rl>
+  /// Disk–disk contacts over the half neighbour list (SPEC §2, paper eqs. 1–11): the pair
+  /// loop (dem_node/pair_kernel.hpp) writes each pair's forces once, then every disk gathers
+  /// its pairs in a fixed order, so any thread count gives the same numbers.
   static void Pairs(DemSystem& s, double t) {
-    const NeighborList& nl = s.nl_;
-    const int n = s.n_;
-    const double* x = s.q_[0][0].data();
-    const double* y = s.q_[1][0].data();
-    const double vs = s.gear_ ? 1.0 / s.h_ : 1.0;
-    const double* vx = s.q_[0][1].data();
-    const double* vy = s.q_[1][1].data();
-    const double* w = s.q_[2][1].data();
-    const double* r = s.r_.data();
-    const ModelConst mc = s.mc_;
-    const double dt = s.h_, lim = s.scene_.dem.max_overlap_fraction;
-    double* hist = s.nl_.hist_.data();
-    bool bad = false;
-    int bad_i = 0, bad_j = 0;
-    double bad_xi = 0;
-#pragma omp parallel for schedule(static) \
-    num_threads(s.scene_.dem.threads) if (s.scene_.dem.threads > 1)
-    for (int i = 0; i < n; ++i) {
-      for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
-        const int j = nl.j_[k];
-        const double dx = x[i] - x[j], dy = y[i] - y[j], rs = r[i] + r[j];
-        const double d2 = dx * dx + dy * dy;
-        PairForce& pf = s.pf_[k];
-        if (d2 >= rs * rs) {
-          pf = PairForce{0, 0, 0, 0, 0};
-          if constexpr (T::kHistory) hist[k] = 0;  // the contact ended: its history goes
-          continue;
-        }
-        const double d = std::sqrt(d2), nx = dx / d, ny = dy / d, xi = rs - d;
-        if (xi > lim * std::min(r[i], r[j])) {
-#pragma omp critical
-          {
-            bad = true;
-            bad_i = i;
-            bad_j = j;
-            bad_xi = xi;
-          }
-          continue;
-        }
-        const double rvx = (vx[i] - vx[j]) * vs, rvy = (vy[i] - vy[j]) * vs;
-        const double xi_dot = -(rvx * nx + rvy * ny);
-        const double vt = (-rvx * ny + rvy * nx) - (w[i] * r[i] + w[j] * r[j]) * vs;
-        const PairConst& pc = nl.pc_[k];
-        const NormalOut no = N::Eval(pc, mc, xi, xi_dot);
-        const double ft = T::Eval(pc, mc, no, xi, vt, dt, &hist[k]);
-        // t = (-n_y, n_x): force on i, torques -R Ft on both.
-        pf.fx = no.fn * nx - ft * ny;
-        pf.fy = no.fn * ny + ft * nx;
-        pf.ti = -r[i] * ft;
-        pf.tj = -r[j] * ft;
-        pf.fn = Rl::kOn ? std::fabs(no.fn) : 0.0;
+    NeighborList& nl = s.nl_;
+    const int n = s.n_, np = nl.num_pairs();
+    PairArgs a;
+    a.pi = nl.i_.data();
+    a.pj = nl.j_.data();
+    a.x = s.q_[0][0].data();
+    a.y = s.q_[1][0].data();
+    a.vx = s.q_[0][1].data();
+    a.vy = s.q_[1][1].data();
+    a.w = s.q_[2][1].data();
+    a.r = s.r_.data();
+    a.vs = s.gear_ ? 1.0 / s.h_ : 1.0;
+    a.dt = s.h_;
+    a.rsum = nl.rsum_.data();
+    a.xlim = nl.xlim_.data();
+    a.k0 = nl.k0_.data();
+    a.rstar = nl.rstar_.data();
+    a.mstar = nl.mstar_.data();
+    a.eog = nl.eog_.data();
+    a.mc = s.mc_;
+    a.hist = nl.hist_.data();
+    a.fx = s.pfx_.data();
+    a.fy = s.pfy_.data();
+    a.ft = s.pft_.data();
+    a.fn = s.pfn_.data();
+    const PairRangeFn range = s.kernel_->range;
+    const int th = s.scene_.dem.threads;
+    int bad = 0;
+    if (th > 1) {
+#pragma omp parallel num_threads(th) reduction(| : bad)
+      {
+        // Contiguous blocks of pairs, one per thread (results do not depend on the split).
+        const int nt = omp_get_num_threads(), id = omp_get_thread_num();
+        const int b = static_cast<int>(static_cast<int64_t>(np) * id / nt);
+        const int e = static_cast<int>(static_cast<int64_t>(np) * (id + 1) / nt);
+        bad |= range(a, b, e);
+#pragma omp barrier
+        GatherPairs(s, n * id / nt, n * (id + 1) / nt);
+      }
+    } else {
+      bad = range(a, 0, np);
+      GatherPairs(s, 0, n);
+    }
+    if (bad) {
+      const double lim = s.scene_.dem.max_overlap_fraction;
+      for (int k = 0; k < np; ++k) {
+        const int i = nl.i_[k], j = nl.j_[k];
+        const double dx = a.x[i] - a.x[j], dy = a.y[i] - a.y[j];
+        const double xi = nl.rsum_[k] - std::sqrt(dx * dx + dy * dy);
+        if (xi > nl.xlim_[k])
+          throw std::runtime_error(
+              "blow-up: disks " + std::to_string(i) + " and " + std::to_string(j) + " overlap by " +
+              Num(xi) + " m at t = " + Num(t) + " s (limit " + Num(lim) + " of the radius)");
       }
     }
-    if (bad)
-      throw std::runtime_error("blow-up: disks " + std::to_string(bad_i) + " and " +
-                               std::to_string(bad_j) + " overlap by " + Num(bad_xi) +
-                               " m at t = " + Num(t) + " s (limit " + Num(lim) + " of the radius)");
-      // Gather in a fixed order per particle.
-#pragma omp parallel for schedule(static) \
-    num_threads(s.scene_.dem.threads) if (s.scene_.dem.threads > 1)
-    for (int i = 0; i < n; ++i) {
-      double fx = 0, fy = 0, tq = 0, fn = 0;
+  }
+
+  /// Sums the pair forces of disks [b, e): first the pairs where the disk is i, then those
+  /// where it is j, each in pair order.
+  static void GatherPairs(DemSystem& s, int b, int e) {
+    const NeighborList& nl = s.nl_;
+    const double* fxp = s.pfx_.data();
+    const double* fyp = s.pfy_.data();
+    const double* ftp = s.pft_.data();
+    const double* fnp = s.pfn_.data();
+    const bool roll = s.kernel_->roll;
+    for (int i = b; i < e; ++i) {
+      double fx = 0, fy = 0, ft = 0, fn = 0;
       for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
-        const PairForce& pf = s.pf_[k];
-        fx += pf.fx;
-        fy += pf.fy;
-        tq += pf.ti;
-        if constexpr (Rl::kOn) fn += pf.fn;
+        fx += fxp[k];
+        fy += fyp[k];
+        ft += ftp[k];
+        if (roll) fn += fnp[k];
       }
       for (int q = nl.tstart_[i]; q < nl.tstart_[i + 1]; ++q) {
-        const PairForce& pf = s.pf_[nl.tpair_[q]];
-        fx -= pf.fx;
-        fy -= pf.fy;
-        tq += pf.tj;
-        if constexpr (Rl::kOn) fn += pf.fn;
+        const int k = nl.tpair_[q];
+        fx -= fxp[k];
+        fy -= fyp[k];
+        ft += ftp[k];
+        if (roll) fn += fnp[k];
       }
       s.f_[0][i] = fx;
       s.f_[1][i] = fy;
-      s.f_[2][i] = tq;
+      s.f_[2][i] = -s.r_[i] * ft;  // torque -R Ft of every contact, on both disks
       s.fn_sum_[i] = fn;
     }
   }
 
-  /// Rigid walls at x = 0, x = L and a floor, with the beam's material (SPEC §2).
+  /// Rigid walls at x = 0, x = L and a floor, with the beam's material (SPEC §2). Only the
+  /// disks near each wall at the last neighbour-list build are visited (wall_cand_).
   template <class N, class T, class Rl>
   static void Walls(DemSystem& s, double t) {
     const DemSpec& d = s.scene_.dem;
+    Reactions& re = s.react_;
+    re.left_x = re.left_y = re.right_x = re.right_y = re.floor_x = re.floor_y = 0;
     if (!d.wall_left && !d.wall_right && !d.has_floor) return;
     const double L = s.scene_.beam.length, dt = s.h_, vs = s.gear_ ? 1.0 / s.h_ : 1.0;
     const double aw = (1 - s.scene_.beam.poisson_ratio * s.scene_.beam.poisson_ratio) /
                       s.scene_.beam.youngs_modulus;
     const double bw = (2 - s.scene_.beam.poisson_ratio) /
                       (s.scene_.beam.youngs_modulus / (2 * (1 + s.scene_.beam.poisson_ratio)));
-    Reactions& re = s.react_;
-    re.left_x = re.left_y = re.right_x = re.right_y = re.floor_x = re.floor_y = 0;
-    std::vector<double>& wf = s.wall_force_;   // per disk and wall: fx, fy (on the disk)
-    wf.resize(6 * static_cast<size_t>(s.n_));  // every disk rewrites its 6 entries below
-    bool bad = false;
-    int bad_i = 0;
-    double bad_xi = 0;
-#pragma omp parallel for schedule(static) num_threads(d.threads) if (d.threads > 1)
-    for (int i = 0; i < s.n_; ++i) {
-      const double x = s.q_[0][0][i], y = s.q_[1][0][i], r = s.r_[i];
-      std::fill_n(wf.begin() + 6 * static_cast<size_t>(i), 6, 0.0);
-      for (int wi = 0; wi < 3; ++wi) {
+    double* wf = s.wall_force_.data();  // per disk and wall: fx, fy (on the disk)
+    double rx[3] = {0, 0, 0}, ry[3] = {0, 0, 0};
+    for (int wi = 0; wi < 3; ++wi) {
+      for (const int i : s.wall_cand_[wi]) {
+        const double x = s.q_[0][0][i], y = s.q_[1][0][i], r = s.r_[i];
         double xi, nx, ny;
         if (wi == 0) {
-          if (!d.wall_left || x - r >= 0) {
-            s.wall_hist_[0][i] = 0;  // a contact that ended drops its history
-            continue;
-          }
           xi = r - x, nx = 1, ny = 0;
         } else if (wi == 1) {
-          if (!d.wall_right || x + r <= L) {
-            s.wall_hist_[1][i] = 0;
-            continue;
-          }
           xi = r - (L - x), nx = -1, ny = 0;
         } else {
-          if (!d.has_floor || y - r >= d.floor_y) {
-            s.wall_hist_[2][i] = 0;
-            continue;
-          }
           xi = r - (y - d.floor_y), nx = 0, ny = 1;
         }
-        if (xi > d.max_overlap_fraction * r) {
-#pragma omp critical
-          {
-            bad = true;
-            bad_i = i;
-            bad_xi = xi;
-          }
+        double& hist = s.wall_hist_[wi][i];
+        if (xi <= 0) {
+          hist = 0;  // a contact that ended drops its history
+          wf[6 * i + 2 * wi] = wf[6 * i + 2 * wi + 1] = 0;
           continue;
         }
+        if (xi > d.max_overlap_fraction * r)
+          throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps a wall by " + Num(xi) +
+                                   " m");
         const double vx = s.q_[0][1][i] * vs, vy = s.q_[1][1][i] * vs, w = s.q_[2][1][i] * vs;
         const double xi_dot = -(vx * nx + vy * ny);
         const double vt = (-vx * ny + vy * nx) - w * r;
         const PairConst pc{M_PI * s.thick_[i] / (s.a_[i] + aw), r, s.m_[i],
                            (s.b_[i] + bw) / (s.a_[i] + aw)};
         const NormalOut no = N::Eval(pc, s.mc_, xi, xi_dot);
-        const double ft = T::Eval(pc, s.mc_, no, xi, vt, dt, &s.wall_hist_[wi][i]);
+        const double ft = T::Eval(pc, s.mc_, no, xi, vt, dt, &hist);
         const double fx = no.fn * nx - ft * ny, fy = no.fn * ny + ft * nx;
         s.f_[0][i] += fx;
         s.f_[1][i] += fy;
@@ -198,22 +188,18 @@ struct DemSystem::Kernel {
         if constexpr (Rl::kOn) s.fn_sum_[i] += std::fabs(no.fn);
         wf[6 * i + 2 * wi] = fx;
         wf[6 * i + 2 * wi + 1] = fy;
+        rx[wi] -= fx;  // reactions on the walls, summed in disk order
+        ry[wi] -= fy;
       }
     }
-    if (bad)
-      throw std::runtime_error("blow-up: " + Where(bad_i, t) + " overlaps a wall by " +
-                               Num(bad_xi) + " m");
-    for (int i = 0; i < s.n_; ++i) {  // reactions on the walls, summed in disk order
-      re.left_x -= wf[6 * i], re.left_y -= wf[6 * i + 1];
-      re.right_x -= wf[6 * i + 2], re.right_y -= wf[6 * i + 3];
-      re.floor_x -= wf[6 * i + 4], re.floor_y -= wf[6 * i + 5];
-    }
+    re.left_x = rx[0], re.left_y = ry[0], re.right_x = rx[1], re.right_y = ry[1];
+    re.floor_x = rx[2], re.floor_y = ry[2];
   }
 
   template <class N, class T, class Rl>
   static std::unique_ptr<Kernel> Make() {
     auto k = std::make_unique<Kernel>();
-    k->pairs = &Pairs<N, T, Rl>;
+    k->range = SelectPairRange(N::kName, T::kName, Rl::kOn);
     k->walls = &Walls<N, T, Rl>;
     k->normal = &N::Eval;
     k->tangential = &T::Eval;
@@ -397,15 +383,38 @@ void DemSystem::MaybeRebuild() {
   if (n_ == 0) return;
   if (!nl_.NeedsRebuild(q_[0][0].data(), q_[1][0].data(), n_)) return;
   nl_.Build(q_[0][0].data(), q_[1][0].data(), r_.data(), n_, skin_);
+  // Wall candidates: no disk moves more than skin/2 before the next build, so a disk farther
+  // than its radius + skin from a wall cannot touch it until then (its history is zero).
+  const DemSpec& d = scene_.dem;
+  const bool on[3] = {d.wall_left, d.wall_right, d.has_floor};
+  wall_force_.assign(6 * static_cast<size_t>(n_), 0.0);
+  for (int w = 0; w < 3; ++w) {
+    wall_cand_[w].clear();
+    for (int i = 0; i < n_; ++i) {
+      const double x = q_[0][0][i], y = q_[1][0][i];
+      const double gap = w == 0 ? x : w == 1 ? scene_.beam.length - x : y - d.floor_y;
+      if (on[w] && gap - r_[i] < skin_)
+        wall_cand_[w].push_back(i);
+      else
+        wall_hist_[w][i] = 0;
+    }
+  }
+  const size_t np = nl_.j_.size();
+  for (auto* v : {&nl_.rsum_, &nl_.xlim_, &nl_.k0_, &nl_.rstar_, &nl_.mstar_, &nl_.eog_})
+    v->resize(np);
+  const double lim = scene_.dem.max_overlap_fraction;
   for (int i = 0; i < n_; ++i)
     for (int k = nl_.start_[i]; k < nl_.start_[i + 1]; ++k) {
       const int j = nl_.j_[k];
       const double es = 1.0 / (a_[i] + a_[j]);
-      nl_.pc_[k] =
-          PairConst{M_PI * 0.5 * (thick_[i] + thick_[j]) * es, r_[i] * r_[j] / (r_[i] + r_[j]),
-                    m_[i] * m_[j] / (m_[i] + m_[j]), (b_[i] + b_[j]) * es};
+      nl_.rsum_[k] = r_[i] + r_[j];
+      nl_.xlim_[k] = lim * std::min(r_[i], r_[j]);
+      nl_.k0_[k] = M_PI * 0.5 * (thick_[i] + thick_[j]) * es;
+      nl_.rstar_[k] = r_[i] * r_[j] / (r_[i] + r_[j]);
+      nl_.mstar_[k] = m_[i] * m_[j] / (m_[i] + m_[j]);
+      nl_.eog_[k] = (b_[i] + b_[j]) * es;
     }
-  pf_.assign(nl_.j_.size(), PairForce{0, 0, 0, 0, 0});
+  for (auto* v : {&pfx_, &pfy_, &pft_, &pfn_}) v->assign(np, 0.0);
 }
 
 Eigen::VectorXd DemSystem::CurrentLoad(const BeamKinematics& beam) {
@@ -421,22 +430,33 @@ void DemSystem::ComputeForces(double t, const BeamKinematics* beam, bool complia
   load->setZero(2 * beam_.num_nodes());
   *contacts = 0;
   *max_overlap = 0;
-  kernel_->pairs(*this, t);
+  Kernel::Pairs(*this, t);
   kernel_->walls(*this, t);
   if (beam) BeamForces(t, *beam, compliant, load, contacts, max_overlap);
   const double vs = gear_ ? 1.0 / h_ : 1.0;
-  const int th = scene_.dem.threads;
-#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
-  for (int i = 0; i < n_; ++i) {
-    f_[1][i] -= m_[i] * g_;  // gravity (SPEC §1, paper eq. 1)
+  const int th = scene_.dem.threads, n = n_;
+  double* __restrict fy = f_[1].data();
+  double* __restrict tq = f_[2].data();
+  const double* __restrict m = m_.data();
+  const double g = g_;
+#pragma omp parallel num_threads(th) if (th > 1)
+  {
+#pragma omp for simd schedule(static)
+    for (int i = 0; i < n; ++i) fy[i] -= m[i] * g;  // gravity (SPEC §1, paper eq. 1)
     if (kernel_->roll) {
       // Rolling resistance (SPEC §2, paper eq. 10), capped so that it cannot reverse the spin
       // within one step (it brings w to zero at most): no chatter at rest, no reversal.
-      const double w = q_[2][1][i] * vs;
-      if (w != 0) {
-        const double mr = mc_.mu_r * r_[i] * fn_sum_[i];
-        const double cap = std::fabs(w) / (iI_[i] * h_);
-        f_[2][i] -= std::copysign(std::min(mr, cap), w);
+      const double* __restrict w = q_[2][1].data();
+      const double* __restrict r = r_.data();
+      const double* __restrict fns = fn_sum_.data();
+      const double* __restrict iI = iI_.data();
+      const double mu_r = mc_.mu_r, h = h_;
+#pragma omp for simd schedule(static)
+      for (int i = 0; i < n; ++i) {
+        const double wi = w[i] * vs;
+        const double mr = mu_r * r[i] * fns[i];
+        const double cap = std::fabs(wi) / (iI[i] * h);
+        tq[i] -= wi != 0 ? std::copysign(std::min(mr, cap), wi) : 0.0;
       }
     }
   }
@@ -610,46 +630,80 @@ void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen
   const int th = scene_.dem.threads;
   if (gear_) {
     // Predictor: Taylor series in the scaled derivatives (Pascal triangle).
-#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
-    for (int i = 0; i < n; ++i)
-      for (int d = 0; d < 3; ++d) {
-        double r0 = q_[d][0][i], r1 = q_[d][1][i], r2 = q_[d][2][i], r3 = q_[d][3][i],
-               r4 = q_[d][4][i], r5 = q_[d][5][i];
-        r0 += r1 + r2 + r3 + r4 + r5;
-        r1 += 2 * r2 + 3 * r3 + 4 * r4 + 5 * r5;
-        r2 += 3 * r3 + 6 * r4 + 10 * r5;
-        r3 += 4 * r4 + 10 * r5;
-        r4 += 5 * r5;
-        q_[d][0][i] = r0, q_[d][1][i] = r1, q_[d][2][i] = r2, q_[d][3][i] = r3, q_[d][4][i] = r4;
+#pragma omp parallel num_threads(th) if (th > 1)
+    for (int d = 0; d < 3; ++d) {
+      double* __restrict q0 = q_[d][0].data();
+      double* __restrict q1 = q_[d][1].data();
+      double* __restrict q2 = q_[d][2].data();
+      double* __restrict q3 = q_[d][3].data();
+      double* __restrict q4 = q_[d][4].data();
+      const double* __restrict q5 = q_[d][5].data();
+#pragma omp for simd schedule(static) nowait
+      for (int i = 0; i < n; ++i) {
+        const double r1 = q1[i], r2 = q2[i], r3 = q3[i], r4 = q4[i], r5 = q5[i];
+        q0[i] += r1 + r2 + r3 + r4 + r5;
+        q1[i] = r1 + (2 * r2 + 3 * r3 + 4 * r4 + 5 * r5);
+        q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
+        q3[i] = r3 + (4 * r4 + 10 * r5);
+        q4[i] = r4 + 5 * r5;
       }
+    }
     MaybeRebuild();
     ComputeForces(t, beam, compliant, load, contacts, max_overlap);
     const double s = 0.5 * h_ * h_;
-#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
-    for (int i = 0; i < n; ++i)
-      for (int d = 0; d < 3; ++d) {
-        const double corr = f_[d][i] * (d == 2 ? iI_[i] : im_[i]) * s - q_[d][2][i];
-        for (int k = 0; k < 6; ++k) q_[d][k][i] += kGear[k] * corr;
+#pragma omp parallel num_threads(th) if (th > 1)
+    for (int d = 0; d < 3; ++d) {
+      double* __restrict q0 = q_[d][0].data();
+      double* __restrict q1 = q_[d][1].data();
+      double* __restrict q2 = q_[d][2].data();
+      double* __restrict q3 = q_[d][3].data();
+      double* __restrict q4 = q_[d][4].data();
+      double* __restrict q5 = q_[d][5].data();
+      const double* __restrict f = f_[d].data();
+      const double* __restrict im = d == 2 ? iI_.data() : im_.data();
+#pragma omp for simd schedule(static) nowait
+      for (int i = 0; i < n; ++i) {
+        const double corr = f[i] * im[i] * s - q2[i];
+        q0[i] += kGear[0] * corr;
+        q1[i] += kGear[1] * corr;
+        q2[i] += kGear[2] * corr;
+        q3[i] += kGear[3] * corr;
+        q4[i] += kGear[4] * corr;
+        q5[i] += kGear[5] * corr;
       }
+    }
   } else {
     // Velocity Verlet; velocity-dependent forces see the predicted velocity v + a h.
-    const double hh = 0.5 * h_ * h_;
-#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
-    for (int i = 0; i < n; ++i)
-      for (int d = 0; d < 3; ++d) {
-        q_[d][0][i] += h_ * q_[d][1][i] + hh * q_[d][2][i];
-        q_[d][3][i] = q_[d][1][i];  // keep v_n
-        q_[d][1][i] += h_ * q_[d][2][i];
+    const double hh = 0.5 * h_ * h_, h = h_;
+#pragma omp parallel num_threads(th) if (th > 1)
+    for (int d = 0; d < 3; ++d) {
+      double* __restrict q0 = q_[d][0].data();
+      double* __restrict q1 = q_[d][1].data();
+      const double* __restrict q2 = q_[d][2].data();
+      double* __restrict q3 = q_[d][3].data();
+#pragma omp for simd schedule(static) nowait
+      for (int i = 0; i < n; ++i) {
+        q0[i] += h * q1[i] + hh * q2[i];
+        q3[i] = q1[i];  // keep v_n
+        q1[i] += h * q2[i];
       }
+    }
     MaybeRebuild();
     ComputeForces(t, beam, compliant, load, contacts, max_overlap);
-#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
-    for (int i = 0; i < n; ++i)
-      for (int d = 0; d < 3; ++d) {
-        const double a = f_[d][i] * (d == 2 ? iI_[i] : im_[i]);
-        q_[d][1][i] = q_[d][3][i] + 0.5 * h_ * (q_[d][2][i] + a);
-        q_[d][2][i] = a;
+#pragma omp parallel num_threads(th) if (th > 1)
+    for (int d = 0; d < 3; ++d) {
+      double* __restrict q1 = q_[d][1].data();
+      double* __restrict q2 = q_[d][2].data();
+      const double* __restrict q3 = q_[d][3].data();
+      const double* __restrict f = f_[d].data();
+      const double* __restrict im = d == 2 ? iI_.data() : im_.data();
+#pragma omp for simd schedule(static) nowait
+      for (int i = 0; i < n; ++i) {
+        const double a = f[i] * im[i];
+        q1[i] = q3[i] + 0.5 * h * (q2[i] + a);
+        q2[i] = a;
       }
+    }
   }
   impulse_.Add(react_, h_);
   ++steps_;
@@ -744,9 +798,9 @@ std::vector<ContactRecord> DemSystem::Contacts() const {
       const double d2 = dx * dx + dy * dy;
       if (d2 >= rs * rs) continue;
       const double d = std::sqrt(d2), nx = dx / d, ny = dy / d, xi = rs - d;
-      const PairForce& pf = pf_[k];
+      const double fx = pfx_[k], fy = pfy_[k];
       out.push_back({i, j, x[j] + (r_[j] - 0.5 * xi) * nx, y[j] + (r_[j] - 0.5 * xi) * ny,
-                     pf.fx * nx + pf.fy * ny, -pf.fx * ny + pf.fy * nx});
+                     fx * nx + fy * ny, -fx * ny + fy * nx});
     }
     const DemSpec& d = scene_.dem;
     const double wn[3][2] = {{1, 0}, {-1, 0}, {0, 1}};
@@ -754,7 +808,7 @@ std::vector<ContactRecord> DemSystem::Contacts() const {
                         d.wall_right && x[i] + r_[i] > scene_.beam.length,
                         d.has_floor && y[i] - r_[i] < d.floor_y};
     for (int w = 0; w < 3; ++w) {
-      if (!on[w] || wall_force_.size() < 6 * static_cast<size_t>(n_)) continue;
+      if (!on[w]) continue;
       const double fx = wall_force_[6 * i + 2 * w], fy = wall_force_[6 * i + 2 * w + 1];
       const double nx = wn[w][0], ny = wn[w][1];
       out.push_back(

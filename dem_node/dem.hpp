@@ -136,16 +136,14 @@ class DemSystem {
   std::array<std::array<std::vector<double>, 6>, 3> q_;
   std::array<std::vector<double>, 3> f_;  ///< force x, y, torque
   std::vector<double> fn_sum_;            ///< sum of |Fn| per disk (rolling resistance)
-  // Pair forces (on i) of the neighbour list, gathered per particle in a fixed order.
-  struct PairForce {
-    double fx, fy, ti, tj, fn;  ///< force on i, torques on i and j, |Fn|
-  };
-  std::vector<PairForce> pf_;
+  // Pair forces of the neighbour list (on i): x, y, tangential along t, |Fn|.
+  std::vector<double> pfx_, pfy_, pft_, pfn_;
   NeighborList nl_;
   std::unique_ptr<Kernel> kernel_;
   // Walls (left, right, floor): tangential history per disk.
   std::array<std::vector<double>, 3> wall_hist_;
   std::vector<double> wall_force_;
+  std::array<std::vector<int>, 3> wall_cand_;  ///< disks near each wall at the last build
   std::vector<double> beam_hist_;
   std::vector<char> in_contact_, beam_touch_;
   std::vector<SurfacePoint> cand_;

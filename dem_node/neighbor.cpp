@@ -77,7 +77,8 @@ void NeighborList::Build(const double* x, const double* y, const double* r, int 
   start_.swap(start);
   j_.swap(jj);
   hist_.swap(hist);
-  pc_.resize(j_.size());
+  i_.resize(j_.size());
+  for (int i = 0; i < n; ++i) std::fill(i_.begin() + start_[i], i_.begin() + start_[i + 1], i);
   // Transposed index.
   tstart_.assign(n + 1, 0);
   for (int j : j_) ++tstart_[j + 1];

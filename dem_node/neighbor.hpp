@@ -21,11 +21,13 @@ class NeighborList {
   int64_t builds() const { return builds_; }
   void set_threads(int t) { threads_ = t; }
 
-  std::vector<int> start_;     ///< CSR start per particle (size n + 1)
-  std::vector<int> j_;         ///< second particle of each pair, increasing per i
-  std::vector<double> hist_;   ///< tangential displacement per pair (m)
-  std::vector<PairConst> pc_;  ///< pair constants (filled by the owner after Build)
-  std::vector<int> tstart_;    ///< transposed CSR: pairs where a particle is j
+  std::vector<int> start_;    ///< CSR start per particle (size n + 1)
+  std::vector<int> i_;        ///< first particle of each pair (the CSR row, flat)
+  std::vector<int> j_;        ///< second particle of each pair, increasing per i
+  std::vector<double> hist_;  ///< tangential displacement per pair (m)
+  // Pair constants, filled by the owner after Build: r_i + r_j, overlap limit, law constants.
+  std::vector<double> rsum_, xlim_, k0_, rstar_, mstar_, eog_;
+  std::vector<int> tstart_;  ///< transposed CSR: pairs where a particle is j
   std::vector<int> tpair_;
 
  private:

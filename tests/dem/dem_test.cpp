@@ -6,11 +6,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <random>
 #include <sstream>
 
 #include "common/scene.hpp"
+#include "dem_node/pair_kernel.hpp"
 
 namespace gleb::dem {
 namespace {
@@ -355,6 +357,29 @@ TEST(DemThreads, ResultsAreBitwiseIndependentOfTheThreadCount) {
     x[th - 1].insert(x[th - 1].end(), s.dem->y().begin(), s.dem->y().end());
   }
   EXPECT_TRUE(x[0] == x[1]);
+}
+
+// The pair loop is built for the generic ISA, AVX2 and AVX-512 (dem_node/pair_kernel.cpp); on a
+// moving layer with every contact term the builds this CPU runs agree bitwise. A CPU without
+// AVX-512 (or AVX2) runs the best it has for those cases, so they compare equal trivially; the
+// test prints which builds it compared.
+TEST(DemThreads, PairLoopBuildsForEveryIsaAgreeBitwise) {
+  const char* isas[] = {"generic", "avx2", "avx512"};
+  std::vector<double> x[3];
+  for (int k = 0; k < 3; ++k) {
+    setenv("GLEB_DEM_ISA", isas[k], 1);
+    std::printf("pair loop build for GLEB_DEM_ISA=%s: %s\n", isas[k], PairRangeIsa());
+    Sim s(Base("integrator = \"gear5\"\n[dem.walls]\nleft = true\nright = true\nfloor = 1.25e-4\n" +
+                   Layer(636),
+               "tangential = \"mindlin\"\nrolling = \"constant\"", 4e-7));
+    s.Run(3000);
+    x[k] = s.dem->x();
+    x[k].insert(x[k].end(), s.dem->y().begin(), s.dem->y().end());
+    x[k].insert(x[k].end(), s.dem->phi().begin(), s.dem->phi().end());
+  }
+  unsetenv("GLEB_DEM_ISA");
+  EXPECT_TRUE(x[0] == x[1]);
+  EXPECT_TRUE(x[0] == x[2]);
 }
 
 TEST(DemLayers, TableOneLayersGiveThePapersMassRatios) {

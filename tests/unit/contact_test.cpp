@@ -4,13 +4,35 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "common/scene.hpp"
 #include "dem_node/dem.hpp"
+#include "dem_node/fastmath.hpp"
 
 namespace gleb::dem {
 namespace {
+
+// The contact loop's logarithm (dem_node/fastmath.hpp) against libm's, which is correctly rounded
+// or within 1 ulp: over 2e6 arguments spanning the doubles, and densely over the range the 2D
+// Hertz law sees (4 R*/xi from e^1 to 1e12), LogPos is within 1 ulp of std::log. Exact at 1.
+TEST(FastMath, LogIsWithinOneUlpOfLibm) {
+  std::mt19937_64 g(7);
+  std::uniform_real_distribution<double> wide(-300, 300), hertz(1.0 / std::log(10.0), 12);
+  double worst = 0;
+  for (int k = 0; k < 2000000; ++k) {
+    const double x = std::pow(10.0, k % 2 ? wide(g) : hertz(g));
+    const double a = LogPos(x), b = std::log(x);
+    const double ulp = std::nextafter(std::fabs(b), INFINITY) - std::fabs(b);
+    worst = std::max(worst, std::fabs(a - b) / ulp);
+  }
+  std::printf("LogPos: largest difference from std::log %.0f ulp\n", worst);
+  EXPECT_LE(worst, 1.0);
+  EXPECT_EQ(LogPos(1.0), 0.0);
+  EXPECT_EQ(LogPos(2.0), std::log(2.0));
+  EXPECT_EQ(LogPos(0.5), -std::log(2.0));
+}
 
 // The validation disk on the Table-1 beam (SPEC §5).
 Hertz2D ValidationLaw() {

@@ -1,0 +1,71 @@
+#include "dem_node/pair_kernel.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+namespace gleb::dem {
+
+namespace {
+
+// Each combination twice: for the baseline ISA and for AVX2 (target attribute: the law code is
+// inlined into each, so no AVX2 instruction leaks into code the generic path calls).
+#define GLEB_PAIR_RANGE(NAME, N, T, R)                                                             \
+  int NAME##_generic(const PairArgs& a, int b, int e) { return PairRange<N, T, R>(a, b, e); }      \
+  __attribute__((target("avx2"))) int NAME##_avx2(const PairArgs& a, int b, int e) {               \
+    return PairRange<N, T, R>(a, b, e);                                                            \
+  }                                                                                                \
+  __attribute__((target("avx512f,avx512dq,avx512vl"))) int NAME##_avx512(const PairArgs& a, int b, \
+                                                                         int e) {                  \
+    return PairRange<N, T, R>(a, b, e);                                                            \
+  }
+GLEB_PAIR_RANGE(h_n_0, HertzNormal, NoTangential, false)
+GLEB_PAIR_RANGE(h_n_1, HertzNormal, NoTangential, true)
+GLEB_PAIR_RANGE(h_m_0, HertzNormal, MindlinTangential, false)
+GLEB_PAIR_RANGE(h_m_1, HertzNormal, MindlinTangential, true)
+GLEB_PAIR_RANGE(h_l_0, HertzNormal, LinearTangential, false)
+GLEB_PAIR_RANGE(h_l_1, HertzNormal, LinearTangential, true)
+GLEB_PAIR_RANGE(l_n_0, LinearNormal, NoTangential, false)
+GLEB_PAIR_RANGE(l_n_1, LinearNormal, NoTangential, true)
+GLEB_PAIR_RANGE(l_m_0, LinearNormal, MindlinTangential, false)
+GLEB_PAIR_RANGE(l_m_1, LinearNormal, MindlinTangential, true)
+GLEB_PAIR_RANGE(l_l_0, LinearNormal, LinearTangential, false)
+GLEB_PAIR_RANGE(l_l_1, LinearNormal, LinearTangential, true)
+#undef GLEB_PAIR_RANGE
+
+// 0 generic, 1 AVX2, 2 AVX-512 (the best the CPU has, or GLEB_DEM_ISA if it is lower).
+int Isa() {
+  __builtin_cpu_init();
+  int best = __builtin_cpu_supports("avx2") ? 1 : 0;
+  if (best && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+      __builtin_cpu_supports("avx512vl"))
+    best = 2;
+  const char* e = std::getenv("GLEB_DEM_ISA");
+  if (e && std::strcmp(e, "generic") == 0) return 0;
+  if (e && std::strcmp(e, "avx2") == 0) return std::min(best, 1);
+  return best;
+}
+
+}  // namespace
+
+const char* PairRangeIsa() {
+  static const char* names[3] = {"generic", "avx2", "avx512"};
+  return names[Isa()];
+}
+
+PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll) {
+  // Table: [normal][tangential][roll][isa].
+  static const PairRangeFn table[2][3][2][3] = {
+      {{{h_n_0_generic, h_n_0_avx2, h_n_0_avx512}, {h_n_1_generic, h_n_1_avx2, h_n_1_avx512}},
+       {{h_m_0_generic, h_m_0_avx2, h_m_0_avx512}, {h_m_1_generic, h_m_1_avx2, h_m_1_avx512}},
+       {{h_l_0_generic, h_l_0_avx2, h_l_0_avx512}, {h_l_1_generic, h_l_1_avx2, h_l_1_avx512}}},
+      {{{l_n_0_generic, l_n_0_avx2, l_n_0_avx512}, {l_n_1_generic, l_n_1_avx2, l_n_1_avx512}},
+       {{l_m_0_generic, l_m_0_avx2, l_m_0_avx512}, {l_m_1_generic, l_m_1_avx2, l_m_1_avx512}},
+       {{l_l_0_generic, l_l_0_avx2, l_l_0_avx512}, {l_l_1_generic, l_l_1_avx2, l_l_1_avx512}}}};
+  const int nm = normal == "linear" ? 1 : 0;
+  const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
+  return table[nm][tm][roll ? 1 : 0][Isa()];
+}
+
+}  // namespace gleb::dem

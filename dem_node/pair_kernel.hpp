@@ -1,0 +1,96 @@
+#pragma once
+/// The disk–disk contact loop (SPEC §2, paper eqs. 1–11) over a flat range of neighbour pairs,
+/// branch-free so that it vectorizes: every pair of the range is evaluated with the contact
+/// law and masked by its contact test. One instantiation per model combination; each is built
+/// for the generic x86-64 ISA and for AVX2 and picked at run time (pair_kernel.cpp). The two
+/// give bitwise the same numbers: the loop uses + - * / sqrt only, in the same order, with no
+/// FMA contraction (tests/dem: KernelIsaAgree).
+#include <string>
+
+#include "dem_node/contact_models.hpp"
+
+namespace gleb::dem {
+
+/// Inputs and outputs of the pair loop; arrays indexed by pair k or by disk.
+struct PairArgs {
+  const int* pi;  ///< first disk of each pair
+  const int* pj;  ///< second disk
+  // Per disk: position, velocity (scaled by vs to m/s), angular velocity, radius.
+  const double *x, *y, *vx, *vy, *w, *r;
+  double vs;  ///< velocity scale (1/h for Gear's scaled derivatives, else 1)
+  double dt;
+  // Per pair (from the neighbour-list build): r_i + r_j, the overlap limit, law constants.
+  const double *rsum, *xlim, *k0, *rstar, *mstar, *eog;
+  ModelConst mc;
+  double* hist;  ///< tangential history per pair (in/out)
+  // Out, per pair: force on i (x, y), tangential force along t = (-n_y, n_x), |Fn|.
+  double *fx, *fy, *ft, *fn;
+};
+
+/// Evaluates pairs [begin, end); returns nonzero if some pair overlaps beyond its limit (the
+/// caller then finds it and reports the blow-up).
+using PairRangeFn = int (*)(const PairArgs&, int begin, int end);
+
+template <class N, class T, bool kRoll>
+inline __attribute__((always_inline)) int PairRange(const PairArgs& a, int begin, int end) {
+  // Local restrict pointers: the outputs alias none of the inputs.
+  const int* __restrict pi = a.pi;
+  const int* __restrict pj = a.pj;
+  const double* __restrict x = a.x;
+  const double* __restrict y = a.y;
+  const double* __restrict vx = a.vx;
+  const double* __restrict vy = a.vy;
+  const double* __restrict w = a.w;
+  const double* __restrict r = a.r;
+  const double* __restrict rsum = a.rsum;
+  const double* __restrict xlim = a.xlim;
+  const double* __restrict k0 = a.k0;
+  const double* __restrict rstar = a.rstar;
+  const double* __restrict mstar = a.mstar;
+  const double* __restrict eog = a.eog;
+  double* __restrict hist = a.hist;
+  double* __restrict fxo = a.fx;
+  double* __restrict fyo = a.fy;
+  double* __restrict fto = a.ft;
+  double* __restrict fno = a.fn;
+  const double vs = a.vs, dt = a.dt;
+  const ModelConst mc = a.mc;
+  int bad = 0;
+  // ivdep, not omp simd: omp simd turns the address-taken history temporary into a per-lane
+  // array and then gives up; the pairs are independent, which is all ivdep asserts.
+#pragma GCC ivdep
+  for (int k = begin; k < end; ++k) {
+    const int i = pi[k], j = pj[k];
+    const double dx = x[i] - x[j], dy = y[i] - y[j], rs = rsum[k];
+    const double d2 = dx * dx + dy * dy;
+    const bool touch = d2 < rs * rs;
+    const double d = std::sqrt(touch ? d2 : rs * rs);
+    const double id = 1.0 / d;
+    const double nx = dx * id, ny = dy * id;
+    const PairConst pc{k0[k], rstar[k], mstar[k], eog[k]};
+    // Lanes out of contact evaluate the law at a harmless overlap and are masked below.
+    const double xi = touch ? rs - d : 1e-3 * pc.rstar;
+    bad |= touch & (xi > xlim[k]);
+    const double rvx = (vx[i] - vx[j]) * vs, rvy = (vy[i] - vy[j]) * vs;
+    const double xi_dot = -(rvx * nx + rvy * ny);
+    const double vt = (-rvx * ny + rvy * nx) - (w[i] * r[i] + w[j] * r[j]) * vs;
+    const NormalOut no = N::Eval(pc, mc, xi, xi_dot);
+    double h = hist[k];
+    const double ft = T::Eval(pc, mc, no, xi, vt, dt, &h);
+    if constexpr (T::kHistory) hist[k] = touch ? h : 0.0;  // an ended contact drops it
+    const double fn = touch ? no.fn : 0.0, ftt = touch ? ft : 0.0;
+    fxo[k] = fn * nx - ftt * ny;
+    fyo[k] = fn * ny + ftt * nx;
+    fto[k] = ftt;
+    if constexpr (kRoll) fno[k] = std::fabs(fn);
+  }
+  return bad;
+}
+
+/// The pair-range function of a model combination for this machine (AVX2 if it has it, or
+/// the generic build; GLEB_DEM_ISA=generic forces the generic one).
+PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll);
+/// Which build SelectPairRange picks: "avx2" or "generic".
+const char* PairRangeIsa();
+
+}  // namespace gleb::dem
