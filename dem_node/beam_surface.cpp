@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace gleb::dem {
 
@@ -61,54 +62,91 @@ void PointAt(const BeamGeometry& g, const BeamKinematics& k, double x, SurfacePo
   out->w_dot = wd;
 }
 
-bool ClosestPoint(const BeamGeometry& g, const BeamKinematics& k, double px, double py,
-                  double reach, SurfacePoint* out) {
+void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
+  g_ = &g;
+  const int ne = g.num_nodes() - 1;
+  c_.resize(8 * static_cast<size_t>(std::max(ne, 0)));
+  top_ = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < g.num_nodes(); ++i) top_ = std::max(top_, k.u[2 * i]);
+  for (int e = 0; e < ne; ++e) {
+    const double l = g.x[e + 1] - g.x[e], il = 1 / l, il2 = il * il;
+    // Hermite cubics in powers of s: N0 = 1 - 3 s^2/l^2 + 2 s^3/l^3, N1 = s - 2 s^2/l + s^3/l^2,
+    // N2 = 3 s^2/l^2 - 2 s^3/l^3, N3 = -s^2/l + s^3/l^2.
+    for (int r = 0; r < 2; ++r) {
+      const Eigen::VectorXd& q = r == 0 ? k.u : k.v;
+      const double w0 = q[2 * e], t0 = q[2 * e + 1], w1 = q[2 * e + 2], t1 = q[2 * e + 3];
+      double* c = &c_[8 * e + 4 * r];
+      c[0] = w0;
+      c[1] = t0;
+      c[2] = 3 * (w1 - w0) * il2 - (2 * t0 + t1) * il;
+      c[3] = 2 * (w0 - w1) * il2 * il + (t0 + t1) * il2;
+    }
+  }
+}
+
+bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out) const {
+  const BeamGeometry& g = *g_;
   const int ne = g.num_nodes() - 1;
   const double lo = px - reach, hi = px + reach;
   // Elements are sorted by x: find the first one that can be in reach.
   auto it = std::upper_bound(g.x.begin(), g.x.end(), lo);
-  int e0 = std::max(0, static_cast<int>(it - g.x.begin()) - 1);
-  bool found = false;
-  double best = 0;
+  const int e0 = std::max(0, static_cast<int>(it - g.x.begin()) - 1);
+  int best_e = -1;
+  double best = 0, best_s = 0, best_d2 = 0, best_dx = 0, best_dy = 0, best_w = 0;
   for (int e = e0; e < ne && g.x[e] <= hi; ++e) {
     const double xa = g.x[e], l = g.x[e + 1] - xa;
-    double s = std::clamp(px - xa, 0.0, l), N[4];
+    // The element's points are no closer than its horizontal gap to px: skip it if that is
+    // no better than the best so far (ties go to the lower element).
+    const double gap = px < xa ? xa - px : px > xa + l ? px - xa - l : 0.0;
+    if (best_e >= 0 && gap >= best) continue;
+    const double* c = &c_[8 * e];
+    double s = std::clamp(px - xa, 0.0, l);
     // Newton on d/ds |p - c(s)|^2 / 2 = -(px - X) - (py - w) w' = 0, clamped to the element.
-    for (int it2 = 0; it2 < 20; ++it2) {
-      Local c = Eval(k.u, e, s, l, N);
-      const double gs = -(px - xa - s) - (py - c.w) * c.dw;
-      const double hs = 1 + c.dw * c.dw - (py - c.w) * c.ddw;
+    for (int k = 0; k < 20; ++k) {
+      const double w = c[0] + s * (c[1] + s * (c[2] + s * c[3]));
+      const double dw = c[1] + s * (2 * c[2] + s * 3 * c[3]);
+      const double ddw = 2 * c[2] + s * 6 * c[3];
+      const double gs = -(px - xa - s) - (py - w) * dw;
+      const double hs = 1 + dw * dw - (py - w) * ddw;
       if (hs <= 0) break;
       const double sn = std::clamp(s - gs / hs, 0.0, l);
       const bool done = std::fabs(sn - s) < 1e-15 * l + 1e-300;
       s = sn;
       if (done) break;
     }
-    Local c = Eval(k.u, e, s, l, N);
-    const double dx = px - (xa + s), dy = py - c.w;
-    const double d = std::hypot(dx, dy);
-    if (!found || d < best) {
-      found = true;
-      best = d;
-      out->element = e;
-      out->s = s;
-      std::copy(N, N + 4, out->N);
-      out->cx = xa + s;
-      out->cy = c.w;
-      out->dist = d;
-      if (d > 0) {
-        out->nx = dx / d;
-        out->ny = dy / d;
-      } else {
-        out->nx = 0;
-        out->ny = 1;
-      }
-      double wd = 0;
-      for (int i = 0; i < 4; ++i) wd += N[i] * k.v[2 * e + i];
-      out->w_dot = wd;
+    const double w = c[0] + s * (c[1] + s * (c[2] + s * c[3]));
+    const double dx = px - (xa + s), dy = py - w, d2 = dx * dx + dy * dy;
+    if (best_e < 0 || d2 < best_d2) {
+      best_e = e, best_s = s, best_d2 = d2, best = std::sqrt(d2);
+      best_dx = dx, best_dy = dy, best_w = w;
     }
   }
-  return found;
+  if (best_e < 0) return false;
+  const double xa = g.x[best_e], l = g.x[best_e + 1] - xa;
+  double dN[4], ddN[4];
+  out->element = best_e;
+  out->s = best_s;
+  Hermite(best_s, l, out->N, dN, ddN);
+  out->cx = xa + best_s;
+  out->cy = best_w;
+  out->dist = best;
+  if (best > 0) {
+    out->nx = best_dx / best;
+    out->ny = best_dy / best;
+  } else {
+    out->nx = 0;
+    out->ny = 1;
+  }
+  const double* c = &c_[8 * best_e + 4];
+  out->w_dot = c[0] + best_s * (c[1] + best_s * (c[2] + best_s * c[3]));
+  return true;
+}
+
+bool ClosestPoint(const BeamGeometry& g, const BeamKinematics& k, double px, double py,
+                  double reach, SurfacePoint* out) {
+  BeamSurface b;
+  b.Prepare(g, k);
+  return b.Closest(px, py, reach, out);
 }
 
 }  // namespace gleb::dem

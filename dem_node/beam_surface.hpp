@@ -39,6 +39,23 @@ void Hermite(double s, double l, double N[4], double dN[4], double ddN[4]);
 /// centreline there.
 void PointAt(const BeamGeometry& g, const BeamKinematics& k, double x, SurfacePoint* out);
 
+/// The centreline of one beam state as cubics per element, w(s) = c0 + c1 s + c2 s^2 + c3 s^3
+/// and its rate likewise: built once per DEM step, then every disk's closest-point search is
+/// a few multiply-adds per Newton iteration.
+class BeamSurface {
+ public:
+  void Prepare(const BeamGeometry& g, const BeamKinematics& k);
+  /// As ClosestPoint below, for the prepared state.
+  bool Closest(double px, double py, double reach, SurfacePoint* out) const;
+  /// Highest centreline node (m): no disk centre above it + reach can touch the beam.
+  double top_node() const { return top_; }
+
+ private:
+  const BeamGeometry* g_ = nullptr;
+  std::vector<double> c_;  ///< per element: 4 coefficients of w, 4 of w_dot
+  double top_ = 0;
+};
+
 /// Finds the closest centreline point to (px, py) over the elements within reach of
 /// [px - reach, px + reach]. The surface is C1, so the point (and the load it gives) moves
 /// continuously when a disk rolls across a node: a contact is counted once, in the element

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -40,104 +41,13 @@ struct RollConstant {
 /// One model combination: the disk–disk pair loop, the wall loop and the beam's contact law.
 struct DemSystem::Kernel {
   PairRangeFn range = nullptr;
+  LawRangeFn law = nullptr;
   void (*walls)(DemSystem&, double t) = nullptr;
   NormalOut (*normal)(const PairConst&, const ModelConst&, double, double) = nullptr;
   double (*tangential)(const PairConst&, const ModelConst&, const NormalOut&, double, double,
                        double, double*) = nullptr;
   double (*max_overlap)(const PairConst&) = nullptr;
   bool roll = false;
-
-  /// Disk–disk contacts over the half neighbour list (SPEC §2, paper eqs. 1–11): the pair
-  /// loop (dem_node/pair_kernel.hpp) writes each pair's forces once, then every disk gathers
-  /// its pairs in a fixed order, so any thread count gives the same numbers.
-  static void Pairs(DemSystem& s, double t) {
-    NeighborList& nl = s.nl_;
-    const int n = s.n_, np = nl.num_pairs();
-    PairArgs a;
-    a.pi = nl.i_.data();
-    a.pj = nl.j_.data();
-    a.x = s.q_[0][0].data();
-    a.y = s.q_[1][0].data();
-    a.vx = s.q_[0][1].data();
-    a.vy = s.q_[1][1].data();
-    a.w = s.q_[2][1].data();
-    a.r = s.r_.data();
-    a.vs = s.gear_ ? 1.0 / s.h_ : 1.0;
-    a.dt = s.h_;
-    a.rsum = nl.rsum_.data();
-    a.xlim = nl.xlim_.data();
-    a.k0 = nl.k0_.data();
-    a.rstar = nl.rstar_.data();
-    a.mstar = nl.mstar_.data();
-    a.eog = nl.eog_.data();
-    a.mc = s.mc_;
-    a.hist = nl.hist_.data();
-    a.fx = s.pfx_.data();
-    a.fy = s.pfy_.data();
-    a.ft = s.pft_.data();
-    a.fn = s.pfn_.data();
-    const PairRangeFn range = s.kernel_->range;
-    const int th = s.scene_.dem.threads;
-    int bad = 0;
-    if (th > 1) {
-#pragma omp parallel num_threads(th) reduction(| : bad)
-      {
-        // Contiguous blocks of pairs, one per thread (results do not depend on the split).
-        const int nt = omp_get_num_threads(), id = omp_get_thread_num();
-        const int b = static_cast<int>(static_cast<int64_t>(np) * id / nt);
-        const int e = static_cast<int>(static_cast<int64_t>(np) * (id + 1) / nt);
-        bad |= range(a, b, e);
-#pragma omp barrier
-        GatherPairs(s, n * id / nt, n * (id + 1) / nt);
-      }
-    } else {
-      bad = range(a, 0, np);
-      GatherPairs(s, 0, n);
-    }
-    if (bad) {
-      const double lim = s.scene_.dem.max_overlap_fraction;
-      for (int k = 0; k < np; ++k) {
-        const int i = nl.i_[k], j = nl.j_[k];
-        const double dx = a.x[i] - a.x[j], dy = a.y[i] - a.y[j];
-        const double xi = nl.rsum_[k] - std::sqrt(dx * dx + dy * dy);
-        if (xi > nl.xlim_[k])
-          throw std::runtime_error(
-              "blow-up: disks " + std::to_string(i) + " and " + std::to_string(j) + " overlap by " +
-              Num(xi) + " m at t = " + Num(t) + " s (limit " + Num(lim) + " of the radius)");
-      }
-    }
-  }
-
-  /// Sums the pair forces of disks [b, e): first the pairs where the disk is i, then those
-  /// where it is j, each in pair order.
-  static void GatherPairs(DemSystem& s, int b, int e) {
-    const NeighborList& nl = s.nl_;
-    const double* fxp = s.pfx_.data();
-    const double* fyp = s.pfy_.data();
-    const double* ftp = s.pft_.data();
-    const double* fnp = s.pfn_.data();
-    const bool roll = s.kernel_->roll;
-    for (int i = b; i < e; ++i) {
-      double fx = 0, fy = 0, ft = 0, fn = 0;
-      for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
-        fx += fxp[k];
-        fy += fyp[k];
-        ft += ftp[k];
-        if (roll) fn += fnp[k];
-      }
-      for (int q = nl.tstart_[i]; q < nl.tstart_[i + 1]; ++q) {
-        const int k = nl.tpair_[q];
-        fx -= fxp[k];
-        fy -= fyp[k];
-        ft += ftp[k];
-        if (roll) fn += fnp[k];
-      }
-      s.f_[0][i] = fx;
-      s.f_[1][i] = fy;
-      s.f_[2][i] = -s.r_[i] * ft;  // torque -R Ft of every contact, on both disks
-      s.fn_sum_[i] = fn;
-    }
-  }
 
   /// Rigid walls at x = 0, x = L and a floor, with the beam's material (SPEC §2). Only the
   /// disks near each wall at the last neighbour-list build are visited (wall_cand_).
@@ -200,6 +110,7 @@ struct DemSystem::Kernel {
   static std::unique_ptr<Kernel> Make() {
     auto k = std::make_unique<Kernel>();
     k->range = SelectPairRange(N::kName, T::kName, Rl::kOn);
+    k->law = SelectLawRange(N::kName, T::kName);
     k->walls = &Walls<N, T, Rl>;
     k->normal = &N::Eval;
     k->tangential = &T::Eval;
@@ -275,6 +186,14 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
     rmin = std::min(rmin, s.radius);
   }
   skin_ = d.skin > 0 ? d.skin : 0.3 * rmin;
+  {
+    const double nu = scene.beam.poisson_ratio, E = scene.beam.youngs_modulus;
+    const double ab = (1 - nu * nu) / E, bb = (2 - nu) / (E / (2 * (1 + nu)));
+    for (int i = 0; i < n_; ++i)  // disk–beam: R* = R_disk, m* = the disk's mass
+      beam_pc_.push_back(
+          PairConst{M_PI * thick_[i] / (a_[i] + ab), r_[i], m_[i], (b_[i] + bb) / (a_[i] + ab)});
+    for (int i = 0; i < n_; ++i) beam_max_overlap_.push_back(kernel_->max_overlap(beam_pc_[i]));
+  }
   for (auto& dof : q_)
     for (auto& v : dof) v.assign(n_, 0.0);
   for (auto& v : f_) v.assign(n_, 0.0);
@@ -292,7 +211,6 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
     q_[1][1][i] = s.vy;
     q_[2][1][i] = s.omega;
   }
-  nl_.set_threads(d.threads);
   MaybeRebuild();
   dt_stable_ = StableStepEstimate();
   if (h_ > dt_stable_ && !d.allow_unstable_dt)
@@ -430,67 +348,137 @@ void DemSystem::ComputeForces(double t, const BeamKinematics* beam, bool complia
   load->setZero(2 * beam_.num_nodes());
   *contacts = 0;
   *max_overlap = 0;
-  Kernel::Pairs(*this, t);
-  kernel_->walls(*this, t);
-  if (beam) BeamForces(t, *beam, compliant, load, contacts, max_overlap);
-  const double vs = gear_ ? 1.0 / h_ : 1.0;
-  const int th = scene_.dem.threads, n = n_;
-  double* __restrict fy = f_[1].data();
-  double* __restrict tq = f_[2].data();
-  const double* __restrict m = m_.data();
-  const double g = g_;
-#pragma omp parallel num_threads(th) if (th > 1)
-  {
-#pragma omp for simd schedule(static)
-    for (int i = 0; i < n; ++i) fy[i] -= m[i] * g;  // gravity (SPEC §1, paper eq. 1)
-    if (kernel_->roll) {
-      // Rolling resistance (SPEC §2, paper eq. 10), capped so that it cannot reverse the spin
-      // within one step (it brings w to zero at most): no chatter at rest, no reversal.
-      const double* __restrict w = q_[2][1].data();
-      const double* __restrict r = r_.data();
-      const double* __restrict fns = fn_sum_.data();
-      const double* __restrict iI = iI_.data();
-      const double mu_r = mc_.mu_r, h = h_;
-#pragma omp for simd schedule(static)
-      for (int i = 0; i < n; ++i) {
-        const double wi = w[i] * vs;
-        const double mr = mu_r * r[i] * fns[i];
-        const double cap = std::fabs(wi) / (iI[i] * h);
-        tq[i] -= wi != 0 ? std::copysign(std::min(mr, cap), wi) : 0.0;
-      }
+  if (PairRange(0, nl_.num_pairs())) ReportPairBlowUp(t);
+  Gather(0, n_);
+  if (beam) {
+    surf_.Prepare(beam_, *beam);
+    cand_.resize(n_);
+    BeamCandidates(0, n_);
+  }
+  Boundaries(t, beam != nullptr, compliant, load, contacts, max_overlap);
+  Finish(0, n_);
+}
+
+int DemSystem::PairRange(int kb, int ke) {
+  NeighborList& nl = nl_;
+  PairArgs a;
+  a.pi = nl.i_.data();
+  a.pj = nl.j_.data();
+  a.x = q_[0][0].data();
+  a.y = q_[1][0].data();
+  a.vx = q_[0][1].data();
+  a.vy = q_[1][1].data();
+  a.w = q_[2][1].data();
+  a.r = r_.data();
+  a.vs = gear_ ? 1.0 / h_ : 1.0;
+  a.dt = h_;
+  a.rsum = nl.rsum_.data();
+  a.xlim = nl.xlim_.data();
+  a.k0 = nl.k0_.data();
+  a.rstar = nl.rstar_.data();
+  a.mstar = nl.mstar_.data();
+  a.eog = nl.eog_.data();
+  a.mc = mc_;
+  a.hist = nl.hist_.data();
+  a.fx = pfx_.data();
+  a.fy = pfy_.data();
+  a.ft = pft_.data();
+  a.fn = pfn_.data();
+  return kernel_->range(a, kb, ke);
+}
+
+void DemSystem::ReportPairBlowUp(double t) const {
+  const double lim = scene_.dem.max_overlap_fraction;
+  for (int k = 0; k < nl_.num_pairs(); ++k) {
+    const int i = nl_.i_[k], j = nl_.j_[k];
+    const double dx = q_[0][0][i] - q_[0][0][j], dy = q_[1][0][i] - q_[1][0][j];
+    const double xi = nl_.rsum_[k] - std::sqrt(dx * dx + dy * dy);
+    if (xi > nl_.xlim_[k])
+      throw std::runtime_error("blow-up: disks " + std::to_string(i) + " and " + std::to_string(j) +
+                               " overlap by " + Num(xi) + " m at t = " + Num(t) + " s (limit " +
+                               Num(lim) + " of the radius)");
+  }
+  throw std::runtime_error("blow-up: a disk pair overlaps beyond its limit at t = " + Num(t) +
+                           " s");
+}
+
+void DemSystem::Gather(int b, int e) {
+  // Each disk sums its pair forces in a fixed order: first the pairs where it is i, then
+  // those where it is j, each in pair order (any thread count gives the same numbers).
+  const NeighborList& nl = nl_;
+  const double* fxp = pfx_.data();
+  const double* fyp = pfy_.data();
+  const double* ftp = pft_.data();
+  const double* fnp = pfn_.data();
+  const bool roll = kernel_->roll;
+  for (int i = b; i < e; ++i) {
+    double fx = 0, fy = 0, ft = 0, fn = 0;
+    for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
+      fx += fxp[k];
+      fy += fyp[k];
+      ft += ftp[k];
+      if (roll) fn += fnp[k];
     }
+    for (int q = nl.tstart_[i]; q < nl.tstart_[i + 1]; ++q) {
+      const int k = nl.tpair_[q];
+      fx -= fxp[k];
+      fy -= fyp[k];
+      ft += ftp[k];
+      if (roll) fn += fnp[k];
+    }
+    f_[0][i] = fx;
+    f_[1][i] = fy;
+    f_[2][i] = -r_[i] * ft;  // torque -R Ft of every contact, on both disks
+    fn_sum_[i] = fn;
   }
 }
 
-void DemSystem::BeamForces(double t, const BeamKinematics& beam, bool compliant,
-                           Eigen::VectorXd* load, int* contacts, double* max_overlap) {
-  struct C {
-    int disk;
-    SurfacePoint sp;
-    double xi, xi_dot, vt;
-    PairConst pc;
-  };
-  std::vector<C> cs;
-  double top = -std::numeric_limits<double>::infinity();
-  for (int i = 0; i < beam_.num_nodes(); ++i) top = std::max(top, beam.u[2 * i]);
-  top += beam_.half_thickness;
-  const double ab =
-      (1 - scene_.beam.poisson_ratio * scene_.beam.poisson_ratio) / scene_.beam.youngs_modulus;
-  const double bb = (2 - scene_.beam.poisson_ratio) /
-                    (scene_.beam.youngs_modulus / (2 * (1 + scene_.beam.poisson_ratio)));
-  const double vs = gear_ ? 1.0 / h_ : 1.0;
-  std::fill(beam_touch_.begin(), beam_touch_.end(), 0);
-  // Geometry of the candidates in parallel (each disk's own slot), assembled in disk order.
-  cand_.resize(n_);
-  const int th = scene_.dem.threads;
-#pragma omp parallel for schedule(static) num_threads(th) if (th > 1)
-  for (int i = 0; i < n_; ++i) {
+void DemSystem::Boundaries(double t, bool beam, bool compliant, Eigen::VectorXd* load,
+                           int* contacts, double* max_overlap) {
+  kernel_->walls(*this, t);
+  if (beam) BeamForces(t, compliant, load, contacts, max_overlap);
+}
+
+void DemSystem::Finish(int b, int e) {
+  double* __restrict fy = f_[1].data();
+  const double* __restrict m = m_.data();
+  const double g = g_;
+  for (int i = b; i < e; ++i) fy[i] -= m[i] * g;  // gravity (SPEC §1, paper eq. 1)
+  if (!kernel_->roll) return;
+  // Rolling resistance (SPEC §2, paper eq. 10), capped so that it cannot reverse the spin
+  // within one step (it brings w to zero at most): no chatter at rest, no reversal.
+  double* __restrict tq = f_[2].data();
+  const double* __restrict w = q_[2][1].data();
+  const double* __restrict r = r_.data();
+  const double* __restrict fns = fn_sum_.data();
+  const double* __restrict iI = iI_.data();
+  const double mu_r = mc_.mu_r, h = h_, vs = gear_ ? 1.0 / h_ : 1.0;
+  for (int i = b; i < e; ++i) {
+    const double wi = w[i] * vs;
+    const double mr = mu_r * r[i] * fns[i];
+    const double cap = std::fabs(wi) / (iI[i] * h);
+    tq[i] -= wi != 0 ? std::copysign(std::min(mr, cap), wi) : 0.0;
+  }
+}
+
+void DemSystem::BeamCandidates(int b, int e) {
+  // Each disk's own slot: the closest point of the beam for disks that can reach it.
+  const double top = surf_.top_node() + beam_.half_thickness;
+  for (int i = b; i < e; ++i) {
     const double px = q_[0][0][i], py = q_[1][0][i];
     cand_[i].element = -1;
     if (py - r_[i] > top) continue;  // far above the highest point of the beam
-    if (!ClosestPoint(beam_, beam, px, py, r_[i] + beam_.half_thickness, &cand_[i]))
-      cand_[i].element = -1;
+    if (!surf_.Closest(px, py, r_[i] + beam_.half_thickness, &cand_[i])) cand_[i].element = -1;
   }
+}
+
+void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int* contacts,
+                           double* max_overlap) {
+  using C = BeamCandidate;
+  std::vector<C>& cs = beam_cs_;
+  cs.clear();
+  const double vs = gear_ ? 1.0 / h_ : 1.0;
+  std::fill(beam_touch_.begin(), beam_touch_.end(), 0);
   for (int i = 0; i < n_; ++i) {
     if (cand_[i].element < 0) {
       beam_hist_[i] = 0;
@@ -507,13 +495,13 @@ void DemSystem::BeamForces(double t, const BeamKinematics& beam, bool compliant,
     const double xi_dot = sp.ny * sp.w_dot - (sp.nx * vx + sp.ny * vy);
     const double vt = (-vx * sp.ny + (vy - sp.w_dot) * sp.nx) - w * r_[i];
     // Disk–beam: R* = R_disk, m* = the disk's mass (documented choice, docs/coupling.md).
-    cs.push_back(
-        {i, sp, xi, xi_dot, vt,
-         PairConst{M_PI * thick_[i] / (a_[i] + ab), r_[i], m_[i], (b_[i] + bb) / (a_[i] + ab)}});
+    cs.push_back({i, sp, xi, xi_dot, vt, beam_pc_[i]});
   }
   const int m = static_cast<int>(cs.size());
-  std::vector<double> dxi(m, 0.0);
-  std::vector<NormalOut> no(m);
+  std::vector<double>& dxi = beam_dxi_;
+  std::vector<NormalOut>& no = beam_no_;
+  dxi.assign(m, 0.0);
+  no.resize(m);
   const bool implicit = compliant && beam_.compliance.size() != 0 && m > 0;
   Eigen::MatrixXd gm;
   if (implicit) {
@@ -586,8 +574,20 @@ void DemSystem::BeamForces(double t, const BeamKinematics& beam, bool compliant,
                   : NormalOut{0, 0, 0, 0};
       no[a].fn = F[a];  // the solved force (equal to the law at the solved overlap)
     }
-  } else {
-    for (int a = 0; a < m; ++a) no[a] = kernel_->normal(cs[a].pc, mc_, cs[a].xi, cs[a].xi_dot);
+  } else if (m > 0) {
+    // Explicit beam: both laws for all contacts in one vectorized batch (pair_kernel.hpp).
+    auto& L = beam_law_;
+    for (auto& v : L) v.resize(m);
+    for (int a = 0; a < m; ++a) {
+      const C& k = cs[a];
+      L[0][a] = k.xi, L[1][a] = k.xi_dot, L[2][a] = k.vt, L[3][a] = k.pc.k0;
+      L[4][a] = k.pc.rstar, L[5][a] = k.pc.mstar, L[6][a] = k.pc.e_over_g;
+      L[7][a] = beam_hist_[k.disk];
+    }
+    LawArgs la{L[0].data(), L[1].data(), L[2].data(), L[3].data(), L[4].data(), L[5].data(),
+               L[6].data(), mc_,         h_,          L[7].data(), L[8].data(), L[9].data()};
+    kernel_->law(la, 0, m);
+    for (int a = 0; a < m; ++a) no[a].fn = L[8][a];
   }
   Reactions& re = react_;
   re.beam_y = 0;
@@ -595,7 +595,7 @@ void DemSystem::BeamForces(double t, const BeamKinematics& beam, bool compliant,
     const C& k = cs[a];
     const int i = k.disk;
     const double xi = k.xi - dxi[a];
-    if (xi > r_[i] * scene_.dem.max_overlap_fraction || xi >= kernel_->max_overlap(k.pc))
+    if (xi > r_[i] * scene_.dem.max_overlap_fraction || xi >= beam_max_overlap_[i])
       throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " + Num(xi) +
                                " m (limit " + Num(r_[i] * scene_.dem.max_overlap_fraction) + " m)");
     *max_overlap = std::max(*max_overlap, xi);
@@ -604,8 +604,13 @@ void DemSystem::BeamForces(double t, const BeamKinematics& beam, bool compliant,
       beam_touch_[i] = 1;
     }
     // Tangential force with the (solved) normal force, explicit (docs/coupling.md).
-    const double ft =
-        kernel_->tangential(k.pc, mc_, no[a], std::max(xi, 0.0), k.vt, h_, &beam_hist_[i]);
+    double ft;
+    if (implicit) {
+      ft = kernel_->tangential(k.pc, mc_, no[a], std::max(xi, 0.0), k.vt, h_, &beam_hist_[i]);
+    } else {
+      ft = beam_law_[9][a];
+      beam_hist_[i] = beam_law_[7][a];
+    }
     const double fx = no[a].fn * k.sp.nx - ft * k.sp.ny, fy = no[a].fn * k.sp.ny + ft * k.sp.nx;
     f_[0][i] += fx;
     f_[1][i] += fy;
@@ -624,101 +629,162 @@ void DemSystem::BeamForces(double t, const BeamKinematics& beam, bool compliant,
   }
 }
 
+namespace {
+// The integrator loops over one DOF of disks [b, e); restrict parameters (not locals), so that
+// GCC vectorizes them.
+void GearPredict(double* __restrict q0, double* __restrict q1, double* __restrict q2,
+                 double* __restrict q3, double* __restrict q4, const double* __restrict q5, int b,
+                 int e) {
+  // Taylor series in the scaled derivatives (Pascal triangle).
+  for (int i = b; i < e; ++i) {
+    const double r1 = q1[i], r2 = q2[i], r3 = q3[i], r4 = q4[i], r5 = q5[i];
+    q0[i] += r1 + r2 + r3 + r4 + r5;
+    q1[i] = r1 + (2 * r2 + 3 * r3 + 4 * r4 + 5 * r5);
+    q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
+    q3[i] = r3 + (4 * r4 + 10 * r5);
+    q4[i] = r4 + 5 * r5;
+  }
+}
+// Returns a sum of 0 * (every position and velocity): not finite iff one of them is. The
+// omp simd reduction lets the loop vectorize (the order of adding zeros does not matter).
+double GearCorrect(double* __restrict q0, double* __restrict q1, double* __restrict q2,
+                   double* __restrict q3, double* __restrict q4, double* __restrict q5,
+                   const double* __restrict f, const double* __restrict im, double s, int b,
+                   int e) {
+  double c = 0;
+#pragma omp simd reduction(+ : c)
+  for (int i = b; i < e; ++i) {
+    const double corr = f[i] * im[i] * s - q2[i];
+    const double r0 = q0[i] + kGear[0] * corr, r1 = q1[i] + kGear[1] * corr;
+    q0[i] = r0;
+    q1[i] = r1;
+    q2[i] += kGear[2] * corr;
+    q3[i] += kGear[3] * corr;
+    q4[i] += kGear[4] * corr;
+    q5[i] += kGear[5] * corr;
+    c += r0 * 0.0 + r1 * 0.0;
+  }
+  return c;
+}
+// Velocity Verlet; velocity-dependent forces see the predicted velocity v + a h.
+void VerletPredict(double* __restrict q0, double* __restrict q1, const double* __restrict q2,
+                   double* __restrict q3, double h, int b, int e) {
+  const double hh = 0.5 * h * h;
+  for (int i = b; i < e; ++i) {
+    q0[i] += h * q1[i] + hh * q2[i];
+    q3[i] = q1[i];  // keep v_n
+    q1[i] += h * q2[i];
+  }
+}
+double VerletCorrect(const double* __restrict q0, double* __restrict q1, double* __restrict q2,
+                     const double* __restrict q3, const double* __restrict f,
+                     const double* __restrict im, double h, int b, int e) {
+  double c = 0;
+#pragma omp simd reduction(+ : c)
+  for (int i = b; i < e; ++i) {
+    const double a = f[i] * im[i];
+    const double v = q3[i] + 0.5 * h * (q2[i] + a);
+    q1[i] = v;
+    q2[i] = a;
+    c += q0[i] * 0.0 + v * 0.0;
+  }
+  return c;
+}
+}  // namespace
+
+void DemSystem::Predict(int b, int e) {
+  for (auto& q : q_) {
+    if (gear_)
+      GearPredict(q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data(), q[5].data(), b,
+                  e);
+    else
+      VerletPredict(q[0].data(), q[1].data(), q[2].data(), q[3].data(), h_, b, e);
+  }
+}
+
+int DemSystem::Correct(int b, int e) {
+  double chk = 0;
+  for (int d = 0; d < 3; ++d) {
+    auto& q = q_[d];
+    const double* im = d == 2 ? iI_.data() : im_.data();
+    if (gear_)
+      chk += GearCorrect(q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data(),
+                         q[5].data(), f_[d].data(), im, 0.5 * h_ * h_, b, e);
+    else
+      chk += VerletCorrect(q[0].data(), q[1].data(), q[2].data(), q[3].data(), f_[d].data(), im, h_,
+                           b, e);
+  }
+  return std::isfinite(chk) ? 0 : 1;
+}
+
 void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen::VectorXd* load,
                      int* contacts, double* max_overlap) {
-  const int n = n_;
-  const int th = scene_.dem.threads;
-  if (gear_) {
-    // Predictor: Taylor series in the scaled derivatives (Pascal triangle).
-#pragma omp parallel num_threads(th) if (th > 1)
-    for (int d = 0; d < 3; ++d) {
-      double* __restrict q0 = q_[d][0].data();
-      double* __restrict q1 = q_[d][1].data();
-      double* __restrict q2 = q_[d][2].data();
-      double* __restrict q3 = q_[d][3].data();
-      double* __restrict q4 = q_[d][4].data();
-      const double* __restrict q5 = q_[d][5].data();
-#pragma omp for simd schedule(static) nowait
-      for (int i = 0; i < n; ++i) {
-        const double r1 = q1[i], r2 = q2[i], r3 = q3[i], r4 = q4[i], r5 = q5[i];
-        q0[i] += r1 + r2 + r3 + r4 + r5;
-        q1[i] = r1 + (2 * r2 + 3 * r3 + 4 * r4 + 5 * r5);
-        q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
-        q3[i] = r3 + (4 * r4 + 10 * r5);
-        q4[i] = r4 + 5 * r5;
-      }
-    }
+  const int n = n_, th = scene_.dem.threads;
+  int chk = 0;
+  if (th <= 1) {
+    Predict(0, n);
     MaybeRebuild();
     ComputeForces(t, beam, compliant, load, contacts, max_overlap);
-    const double s = 0.5 * h_ * h_;
-#pragma omp parallel num_threads(th) if (th > 1)
-    for (int d = 0; d < 3; ++d) {
-      double* __restrict q0 = q_[d][0].data();
-      double* __restrict q1 = q_[d][1].data();
-      double* __restrict q2 = q_[d][2].data();
-      double* __restrict q3 = q_[d][3].data();
-      double* __restrict q4 = q_[d][4].data();
-      double* __restrict q5 = q_[d][5].data();
-      const double* __restrict f = f_[d].data();
-      const double* __restrict im = d == 2 ? iI_.data() : im_.data();
-#pragma omp for simd schedule(static) nowait
-      for (int i = 0; i < n; ++i) {
-        const double corr = f[i] * im[i] * s - q2[i];
-        q0[i] += kGear[0] * corr;
-        q1[i] += kGear[1] * corr;
-        q2[i] += kGear[2] * corr;
-        q3[i] += kGear[3] * corr;
-        q4[i] += kGear[4] * corr;
-        q5[i] += kGear[5] * corr;
-      }
-    }
+    chk = Correct(0, n);
   } else {
-    // Velocity Verlet; velocity-dependent forces see the predicted velocity v + a h.
-    const double hh = 0.5 * h_ * h_, h = h_;
-#pragma omp parallel num_threads(th) if (th > 1)
-    for (int d = 0; d < 3; ++d) {
-      double* __restrict q0 = q_[d][0].data();
-      double* __restrict q1 = q_[d][1].data();
-      const double* __restrict q2 = q_[d][2].data();
-      double* __restrict q3 = q_[d][3].data();
-#pragma omp for simd schedule(static) nowait
-      for (int i = 0; i < n; ++i) {
-        q0[i] += h * q1[i] + hh * q2[i];
-        q3[i] = q1[i];  // keep v_n
-        q1[i] += h * q2[i];
+    // One parallel region per step: every thread takes a contiguous block of disks (and of
+    // pairs); the serial parts (neighbour-list check, walls, disk–beam assembly) run in
+    // `single`. Each phase writes only its own block, so the numbers do not depend on the
+    // thread count. Exceptions are carried out of the region and rethrown.
+    load->setZero(2 * beam_.num_nodes());
+    *contacts = 0;
+    *max_overlap = 0;
+    if (beam) {
+      surf_.Prepare(beam_, *beam);
+      cand_.resize(n_);
+    }
+    std::exception_ptr err;
+    int bad = 0;
+#pragma omp parallel num_threads(th) reduction(| : bad, chk)
+    {
+      const int nt = omp_get_num_threads(), id = omp_get_thread_num();
+      const int b = n * id / nt, e = n * (id + 1) / nt;
+      Predict(b, e);
+#pragma omp barrier
+#pragma omp single
+      {
+        try {
+          MaybeRebuild();
+        } catch (...) {
+          err = std::current_exception();
+        }
+      }
+      if (!err) {
+        const int64_t np = nl_.num_pairs();
+        bad |= PairRange(static_cast<int>(np * id / nt), static_cast<int>(np * (id + 1) / nt));
+#pragma omp barrier
+        Gather(b, e);
+        if (beam) BeamCandidates(b, e);
+#pragma omp barrier
+#pragma omp single
+        {
+          try {
+            Boundaries(t, beam != nullptr, compliant, load, contacts, max_overlap);
+          } catch (...) {
+            err = std::current_exception();
+          }
+        }
+        if (!err) {
+          Finish(b, e);
+          chk |= Correct(b, e);
+        }
       }
     }
-    MaybeRebuild();
-    ComputeForces(t, beam, compliant, load, contacts, max_overlap);
-#pragma omp parallel num_threads(th) if (th > 1)
-    for (int d = 0; d < 3; ++d) {
-      double* __restrict q1 = q_[d][1].data();
-      double* __restrict q2 = q_[d][2].data();
-      const double* __restrict q3 = q_[d][3].data();
-      const double* __restrict f = f_[d].data();
-      const double* __restrict im = d == 2 ? iI_.data() : im_.data();
-#pragma omp for simd schedule(static) nowait
-      for (int i = 0; i < n; ++i) {
-        const double a = f[i] * im[i];
-        q1[i] = q3[i] + 0.5 * h * (q2[i] + a);
-        q2[i] = a;
-      }
-    }
+    if (bad) ReportPairBlowUp(t);
+    if (err) std::rethrow_exception(err);
   }
   impulse_.Add(react_, h_);
   ++steps_;
-  CheckState(t);
+  CheckState(t, chk);
 }
 
-void DemSystem::CheckState(double t) {
-  // Non-finite values propagate: a sum over the state is non-finite iff some entry is.
-  double sum = 0;
-  const int th = scene_.dem.threads;
-#pragma omp parallel for schedule(static) num_threads(th) if (th > 1) reduction(+ : sum)
-  for (int i = 0; i < n_; ++i)
-    sum += q_[0][0][i] * 0.0 + q_[1][0][i] * 0.0 + q_[2][0][i] * 0.0 + q_[0][1][i] * 0.0 +
-           q_[1][1][i] * 0.0 + q_[2][1][i] * 0.0;
-  if (!std::isfinite(sum))
+void DemSystem::CheckState(double t, int chk) {
+  if (chk)  // the corrector saw a non-finite position or velocity: name the disk
     for (int i = 0; i < n_; ++i)
       for (int d = 0; d < 3; ++d)
         if (!std::isfinite(q_[d][0][i]) || !std::isfinite(q_[d][1][i]))

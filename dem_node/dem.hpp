@@ -113,12 +113,23 @@ class DemSystem {
  private:
   void ComputeForces(double t, const BeamKinematics* beam, bool compliant, Eigen::VectorXd* load,
                      int* contacts, double* max_overlap);
-  void BeamForces(double t, const BeamKinematics& beam, bool compliant, Eigen::VectorXd* load,
-                  int* contacts, double* max_overlap);
   void Step(double t, const BeamKinematics* beam, bool compliant, Eigen::VectorXd* load,
             int* contacts, double* max_overlap);
+  // The phases of a step over disks [b, e) or pairs [kb, ke): one thread runs them in order,
+  // or each thread of one parallel region runs its block, with barriers between (Step).
+  void Predict(int b, int e);
+  int PairRange(int kb, int ke);  ///< nonzero: some pair overlaps beyond its limit
+  void Gather(int b, int e);
+  void BeamCandidates(int b, int e);  ///< needs surf_ prepared and cand_ sized
+  void Boundaries(double t, bool beam, bool compliant, Eigen::VectorXd* load, int* contacts,
+                  double* max_overlap);  ///< walls and disk–beam forces, one thread
+  void BeamForces(double t, bool compliant, Eigen::VectorXd* load, int* contacts,
+                  double* max_overlap);
+  void Finish(int b, int e);  ///< gravity, rolling resistance
+  int Correct(int b, int e);  ///< nonzero iff some position or velocity is not finite
+  [[noreturn]] void ReportPairBlowUp(double t) const;
   void MaybeRebuild();
-  void CheckState(double t);
+  void CheckState(double t, int chk);
   double StableStepEstimate() const;
 
   const Scene& scene_;
@@ -147,7 +158,20 @@ class DemSystem {
   std::vector<double> beam_hist_;
   std::vector<char> in_contact_, beam_touch_;
   std::vector<SurfacePoint> cand_;
-  std::vector<std::array<double, 6>> beam_cf_;  ///< per disk: fx, fy on the disk, point, normal
+  BeamSurface surf_;  ///< the beam of the current DEM step
+  struct BeamCandidate {
+    int disk;
+    SurfacePoint sp;
+    double xi, xi_dot, vt;
+    PairConst pc;
+  };
+  std::vector<BeamCandidate> beam_cs_;  // per-step scratch of BeamForces
+  std::vector<double> beam_dxi_;
+  std::vector<NormalOut> beam_no_;
+  std::vector<PairConst> beam_pc_;                ///< disk–beam law constants per disk
+  std::vector<double> beam_max_overlap_;          ///< where the law ends, per disk
+  std::array<std::vector<double>, 10> beam_law_;  ///< the explicit laws' batch (LawArgs)
+  std::vector<std::array<double, 6>> beam_cf_;    ///< per disk: fx, fy on the disk, point, normal
   std::vector<ContactEvent> events_;
   Reactions react_, impulse_;
   double dt_stable_ = 0;

@@ -8,10 +8,7 @@ namespace gleb::dem {
 bool NeighborList::NeedsRebuild(const double* x, const double* y, int n) const {
   if (static_cast<int>(x0_.size()) != n) return true;
   const double lim = 0.25 * skin_ * skin_;
-  double worst = 0;
-#pragma omp parallel for schedule(static) reduction(max                        \
-                                                    : worst) if (threads_ > 1) \
-    num_threads(threads_)
+  double worst = 0;  // one thread: it runs inside the step's serial part
   for (int i = 0; i < n; ++i) {
     const double dx = x[i] - x0_[i], dy = y[i] - y0_[i];
     worst = std::max(worst, dx * dx + dy * dy);

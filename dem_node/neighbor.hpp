@@ -19,7 +19,6 @@ class NeighborList {
 
   int num_pairs() const { return static_cast<int>(j_.size()); }
   int64_t builds() const { return builds_; }
-  void set_threads(int t) { threads_ = t; }
 
   std::vector<int> start_;    ///< CSR start per particle (size n + 1)
   std::vector<int> i_;        ///< first particle of each pair (the CSR row, flat)
@@ -33,7 +32,6 @@ class NeighborList {
  private:
   std::vector<double> x0_, y0_;
   double skin_ = 0;
-  int threads_ = 1;
   int64_t builds_ = 0;
   std::vector<int> cell_head_, cell_next_;
 };

@@ -87,6 +87,44 @@ inline __attribute__((always_inline)) int PairRange(const PairArgs& a, int begin
   return bad;
 }
 
+/// A batch of contacts with known geometry (the disk–beam contacts of a step): the normal and
+/// tangential laws over [begin, end), vectorized like the pair loop.
+struct LawArgs {
+  const double *xi, *xi_dot, *vt;          ///< overlap, approach rate, slip velocity
+  const double *k0, *rstar, *mstar, *eog;  ///< law constants
+  ModelConst mc;
+  double dt;
+  double* hist;     ///< tangential history (in/out)
+  double *fn, *ft;  ///< out: normal force and tangential force along t
+};
+using LawRangeFn = void (*)(const LawArgs&, int begin, int end);
+
+template <class N, class T>
+inline __attribute__((always_inline)) void LawRange(const LawArgs& a, int begin, int end) {
+  const double* __restrict xi = a.xi;
+  const double* __restrict xid = a.xi_dot;
+  const double* __restrict vt = a.vt;
+  const double* __restrict k0 = a.k0;
+  const double* __restrict rstar = a.rstar;
+  const double* __restrict mstar = a.mstar;
+  const double* __restrict eog = a.eog;
+  double* __restrict hist = a.hist;
+  double* __restrict fno = a.fn;
+  double* __restrict fto = a.ft;
+  const ModelConst mc = a.mc;
+  const double dt = a.dt;
+#pragma GCC ivdep
+  for (int k = begin; k < end; ++k) {
+    const PairConst pc{k0[k], rstar[k], mstar[k], eog[k]};
+    const NormalOut no = N::Eval(pc, mc, xi[k], xid[k]);
+    double h = hist[k];
+    fto[k] = T::Eval(pc, mc, no, xi[k], vt[k], dt, &h);
+    hist[k] = h;
+    fno[k] = no.fn;
+  }
+}
+LawRangeFn SelectLawRange(const std::string& normal, const std::string& tangential);
+
 /// The pair-range function of a model combination for this machine (AVX2 if it has it, or
 /// the generic build; GLEB_DEM_ISA=generic forces the generic one).
 PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll);
