@@ -3,15 +3,19 @@
 // The beam is held straight and rigid (explicit beam kinematics = 0): this measures the DEM.
 //   build/bench/dem_bench [--steps N] [--settle N] [--integrator gear5|velocity-verlet]
 //                         [--disks 2385|159] [--threads 1|2] [--rolling 0|1]  (one case only)
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "common/scene.hpp"
 #include "dem_node/dem.hpp"
+#include "dem_node/pair_kernel.hpp"
 
 using namespace gleb;
 
@@ -30,59 +34,80 @@ std::string Set(std::string s, const std::string& key_line_prefix, const std::st
   return s.replace(p, e - p, repl);
 }
 
-struct Result {
-  double psps;      // particle-steps per second
-  double contacts;  // disk-disk pairs in contact per disk
-  double build_frac;
-};
-
-Result Measure(const std::string& text, int settle, int steps) {
-  const Scene s = ParseScene(text, "bench.toml");
-  dem::BeamGeometry g;
-  for (int i = 0; i <= s.beam.elements; ++i) g.x.push_back(s.beam.length * i / s.beam.elements);
-  g.half_thickness = s.beam.thickness / 2;
-  dem::DemSystem d(s, g);
+// One benchmark case: a settled layer, timed in chunks interleaved with the other cases, so
+// that a slow spell of this shared machine hits every case alike.
+struct Case {
+  int disks, threads;
+  bool rolling;
+  std::unique_ptr<Scene> scene;
+  dem::BeamGeometry geom;
+  std::unique_ptr<dem::DemSystem> dem;
   dem::BeamWindow bw;
-  bw.start.u = Eigen::VectorXd::Zero(2 * g.num_nodes());
-  bw.start.v = bw.start.u;
-  d.PlaceInitial(bw.start);
-  const int per = s.substeps;
-  for (int k = 0; k < settle / per; ++k) d.Window(k * s.window, bw);
-  const auto b0 = d.neighbors().builds();
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < steps / per; ++k) d.Window(k * s.window, bw);
-  const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  int touching = 0;
-  const auto& nl = d.neighbors();
-  for (int i = 0; i < d.num_disks(); ++i)
-    for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
-      const int j = nl.j_[k];
-      const double dx = d.x()[i] - d.x()[j], dy = d.y()[i] - d.y()[j],
-                   rs = d.radius(i) + d.radius(j);
-      touching += dx * dx + dy * dy < rs * rs;
-    }
-  return {static_cast<double>(d.num_disks()) * (steps / per) * per / el,
-          2.0 * touching / d.num_disks(), static_cast<double>(nl.builds() - b0) / steps};
-}
+  double t = 0;
+  int64_t builds0 = 0;
+  std::vector<double> rates;  // particle-steps per second, one per timed chunk
+
+  void Setup(const std::string& text, int settle) {
+    scene = std::make_unique<Scene>(ParseScene(text, "bench.toml"));
+    const Scene& s = *scene;
+    for (int i = 0; i <= s.beam.elements; ++i)
+      geom.x.push_back(s.beam.length * i / s.beam.elements);
+    geom.half_thickness = s.beam.thickness / 2;
+    dem = std::make_unique<dem::DemSystem>(s, geom);
+    bw.start.u = Eigen::VectorXd::Zero(2 * geom.num_nodes());
+    bw.start.v = bw.start.u;
+    dem->PlaceInitial(bw.start);
+    for (int k = 0; k < settle / s.substeps; ++k, t += s.window) dem->Window(t, bw);
+    builds0 = dem->neighbors().builds();
+  }
+  void Chunk(int steps) {
+    const int per = scene->substeps;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < steps / per; ++k, t += scene->window) dem->Window(t, bw);
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rates.push_back(static_cast<double>(dem->num_disks()) * (steps / per) * per / el);
+  }
+  double Best() const { return *std::max_element(rates.begin(), rates.end()); }
+  double Median() const {
+    std::vector<double> r = rates;
+    std::sort(r.begin(), r.end());
+    return r[r.size() / 2];
+  }
+  double ContactsPerDisk() const {
+    int touching = 0;
+    const auto& nl = dem->neighbors();
+    for (int i = 0; i < dem->num_disks(); ++i)
+      for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
+        const int j = nl.j_[k];
+        const double dx = dem->x()[i] - dem->x()[j], dy = dem->y()[i] - dem->y()[j],
+                     rs = dem->radius(i) + dem->radius(j);
+        touching += dx * dx + dy * dy < rs * rs;
+      }
+    return 2.0 * touching / dem->num_disks();
+  }
+};
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  int steps = 20000, settle = 20000, only_disks = 0, only_threads = 0, only_roll = -1;
+  int steps = 10000, settle = 20000, repeat = 5, only_disks = 0, only_threads = 0, only_roll = -1;
   std::string integ = "gear5", src = GLEB_SOURCE_DIR;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--steps")) steps = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--settle")) settle = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--repeat")) repeat = std::max(1, std::atoi(argv[i + 1]));
     if (!std::strcmp(argv[i], "--integrator")) integ = argv[i + 1];
     if (!std::strcmp(argv[i], "--disks")) only_disks = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--threads")) only_threads = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--rolling")) only_roll = std::atoi(argv[i + 1]);
   }
-  std::printf("DEM throughput, Table-1 layers, %s, dt from the scene, %d settle + %d timed steps\n",
-              integ.c_str(), settle, steps);
-  std::printf("%-7s %-18s %-8s %14s %10s %12s %14s\n", "disks", "rolling", "threads",
-              "Mpart-steps/s", "vs 1 thr", "contacts/dk", "rebuilds/step");
-  double base2385[2] = {0, 0}, base159 = 0;
+  std::printf(
+      "DEM throughput, Table-1 layers, %s, dt = 4e-7 s, %d settle steps, then the best (and the "
+      "median) of %d runs of %d steps, the cases interleaved\npair loop build: %s\n",
+      integ.c_str(), settle, repeat, steps, dem::PairRangeIsa());
+  std::printf("%-6s %-12s %-7s %12s %12s %9s %12s %14s\n", "disks", "rolling", "threads",
+              "best M/s", "median M/s", "vs 1 thr", "contacts/dk", "rebuilds/step");
+  std::vector<Case> cases;
   for (int n : {2385, 159}) {
     if (only_disks && n != only_disks) continue;
     std::string t = Read(src + "/scenes/layer_" + std::to_string(n) + ".toml");
@@ -93,20 +118,45 @@ int main(int argc, char** argv) {
       for (int th : {1, 2}) {
         if ((n == 159 && th == 2) || (only_threads && th != only_threads)) continue;
         std::string tt = Set(tr, "dt =", "dt = 4e-7\nthreads = " + std::to_string(th));
-        const Result r = Measure(tt, settle, steps);
-        double ratio = 1;
-        if (n == 2385 && th == 1) base2385[roll] = r.psps;
-        if (n == 2385 && th == 2) ratio = r.psps / base2385[roll];
-        if (n == 159 && roll == 1) base159 = r.psps;
-        std::printf("%-7d %-18s %-8d %14.2f %10.2f %12.2f %14.5f\n", n,
-                    roll ? "mu_r = 0.03" : "none", th, r.psps / 1e6, ratio, r.contacts,
-                    r.build_frac);
+        Case c;
+        c.disks = n, c.threads = th, c.rolling = roll != 0;
+        c.Setup(tt, settle);
+        cases.push_back(std::move(c));
       }
     }
   }
-  std::printf("cost per particle-step, 159 vs 2385 disks (1 thread, rolling): %.3f\n",
-              base2385[1] / base159);
-  std::printf(
-      "LAMMPS granular reference (issue 3): ~4-5 Mpart-steps/s on one core; target >= 15\n");
+  for (int rep = 0; rep < repeat; ++rep)
+    for (Case& c : cases) c.Chunk(steps);
+  double base2385[2] = {0, 0}, best2[2] = {0, 0}, base159 = 0;
+  for (const Case& c : cases) {
+    const int roll = c.rolling ? 1 : 0;
+    if (c.disks == 2385 && c.threads == 1) base2385[roll] = c.Best();
+  }
+  for (const Case& c : cases) {
+    const int roll = c.rolling ? 1 : 0;
+    double ratio = 1;
+    if (c.disks == 2385 && c.threads == 2 && base2385[roll] > 0)
+      ratio = best2[roll] = c.Best() / base2385[roll];
+    if (c.disks == 159 && roll == 1) base159 = c.Best();
+    std::printf("%-6d %-12s %-7d %12.2f %12.2f %9.2f %12.2f %14.5f\n", c.disks,
+                roll ? "mu_r = 0.03" : "none", c.threads, c.Best() / 1e6, c.Median() / 1e6, ratio,
+                c.ContactsPerDisk(),
+                static_cast<double>(c.dem->neighbors().builds() - c.builds0) / (steps * repeat));
+  }
+  std::printf("\n%-58s %10s %10s\n", "figure (issue 3)", "measured", "target");
+  if (base2385[1] > 0)
+    std::printf("%-58s %10.2f %10s\n", "2385 disks, 1 thread, rolling: M particle-steps/s",
+                base2385[1] / 1e6, ">= 15");
+  if (base2385[0] > 0)
+    std::printf("%-58s %10.2f %10s\n", "2385 disks, 1 thread, no rolling: M particle-steps/s",
+                base2385[0] / 1e6, ">= 15");
+  if (best2[1] > 0)
+    std::printf("%-58s %10.2f %10s\n", "2 threads vs 1, rolling", best2[1], ">= 1.7");
+  if (best2[0] > 0)
+    std::printf("%-58s %10.2f %10s\n", "2 threads vs 1, no rolling", best2[0], ">= 1.7");
+  if (base159 > 0 && base2385[1] > 0)
+    std::printf("%-58s %10.3f %10s\n", "cost per particle-step, 159 / 2385 disks (1 thread)",
+                base2385[1] / base159, "<= 1.10");
+  std::printf("LAMMPS granular on one core of this machine (issue 3): ~4-5 M particle-steps/s\n");
   return 0;
 }

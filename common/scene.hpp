@@ -99,6 +99,8 @@ struct Scene {
   int64_t num_steps = 0;
   int timeout_ms = 500;
   int max_tries = 8;
+  /// dem_node stops the run when the coupled energy grows (docs/coupling.md, "Energy guard").
+  bool energy_guard = true;
   // output
   bool output = true;
   std::string output_file;

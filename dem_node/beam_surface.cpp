@@ -66,7 +66,12 @@ void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
   g_ = &g;
   const int ne = g.num_nodes() - 1;
   c_.resize(8 * static_cast<size_t>(std::max(ne, 0)));
+  wmax_.resize(std::max(ne, 0));
   top_ = -std::numeric_limits<double>::infinity();
+  // A uniform mesh finds its first element by division instead of a binary search.
+  uniform_l_ = ne > 0 ? (g.x[ne] - g.x[0]) / ne : 0;
+  for (int e = 0; e < ne && uniform_l_ > 0; ++e)
+    if (std::fabs(g.x[e + 1] - g.x[e] - uniform_l_) > 1e-12 * uniform_l_) uniform_l_ = 0;
   for (int i = 0; i < g.num_nodes(); ++i) top_ = std::max(top_, k.u[2 * i]);
   for (int e = 0; e < ne; ++e) {
     const double l = g.x[e + 1] - g.x[e], il = 1 / l, il2 = il * il;
@@ -81,6 +86,24 @@ void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
       c[2] = 3 * (w1 - w0) * il2 - (2 * t0 + t1) * il;
       c[3] = 2 * (w0 - w1) * il2 * il + (t0 + t1) * il2;
     }
+    // Highest point of the element: the ends or a stationary point of the cubic inside, with
+    // a margin for rounding (it only serves to skip elements that cannot be closest).
+    const double* c = &c_[8 * e];
+    auto w = [&](double x) { return c[0] + x * (c[1] + x * (c[2] + x * c[3])); };
+    double hi = std::max(w(0), w(l));
+    const double qa = 3 * c[3], qb = 2 * c[2], qc = c[1];  // w'(s) = qa s^2 + qb s + qc
+    if (qa != 0) {
+      const double disc = qb * qb - 4 * qa * qc;
+      if (disc >= 0) {
+        const double sq = std::sqrt(disc);
+        for (const double r : {(-qb + sq) / (2 * qa), (-qb - sq) / (2 * qa)})
+          if (r > 0 && r < l) hi = std::max(hi, w(r));
+      }
+    } else if (qb != 0) {
+      const double r = -qc / qb;
+      if (r > 0 && r < l) hi = std::max(hi, w(r));
+    }
+    wmax_[e] = hi + 1e-9 * l;
   }
 }
 
@@ -88,17 +111,27 @@ bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out)
   const BeamGeometry& g = *g_;
   const int ne = g.num_nodes() - 1;
   const double lo = px - reach, hi = px + reach;
-  // Elements are sorted by x: find the first one that can be in reach.
-  auto it = std::upper_bound(g.x.begin(), g.x.end(), lo);
-  const int e0 = std::max(0, static_cast<int>(it - g.x.begin()) - 1);
+  // Elements are sorted by x: find the first one that can be in reach (the one holding lo).
+  int e0;
+  if (uniform_l_ > 0) {
+    e0 = std::clamp(static_cast<int>(std::floor((lo - g.x[0]) / uniform_l_)), 0, ne - 1);
+    // Rounding at a node: step to the element upper_bound would give.
+    while (e0 > 0 && g.x[e0] > lo) --e0;
+    while (e0 + 1 < ne && g.x[e0 + 1] <= lo) ++e0;
+  } else {
+    auto it = std::upper_bound(g.x.begin(), g.x.end(), lo);
+    e0 = std::max(0, static_cast<int>(it - g.x.begin()) - 1);
+  }
   int best_e = -1;
-  double best = 0, best_s = 0, best_d2 = 0, best_dx = 0, best_dy = 0, best_w = 0;
+  double best_s = 0, best_d2 = 0, best_dx = 0, best_dy = 0, best_w = 0;
   for (int e = e0; e < ne && g.x[e] <= hi; ++e) {
     const double xa = g.x[e], l = g.x[e + 1] - xa;
-    // The element's points are no closer than its horizontal gap to px: skip it if that is
-    // no better than the best so far (ties go to the lower element).
+    // The element's points are no closer than its horizontal gap to px and (for a centre above
+    // it) the height of the centre over its highest point: skip it if that bound is no better
+    // than the best so far (ties go to the lower element).
     const double gap = px < xa ? xa - px : px > xa + l ? px - xa - l : 0.0;
-    if (best_e >= 0 && gap >= best) continue;
+    const double up = std::max(py - wmax_[e], 0.0);
+    if (best_e >= 0 && gap * gap + up * up >= best_d2) continue;
     const double* c = &c_[8 * e];
     double s = std::clamp(px - xa, 0.0, l);
     // Newton on d/ds |p - c(s)|^2 / 2 = -(px - X) - (py - w) w' = 0, clamped to the element.
@@ -110,23 +143,31 @@ bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out)
       const double hs = 1 + dw * dw - (py - w) * ddw;
       if (hs <= 0) break;
       const double sn = std::clamp(s - gs / hs, 0.0, l);
-      const bool done = std::fabs(sn - s) < 1e-15 * l + 1e-300;
+      // Quadratic convergence: after a step below 1e-8 l the next one would be below
+      // 1e-16 l^2 / (radius of curvature), far under the rounding of the position.
+      const bool done = std::fabs(sn - s) < 1e-8 * l;
       s = sn;
       if (done) break;
     }
     const double w = c[0] + s * (c[1] + s * (c[2] + s * c[3]));
     const double dx = px - (xa + s), dy = py - w, d2 = dx * dx + dy * dy;
     if (best_e < 0 || d2 < best_d2) {
-      best_e = e, best_s = s, best_d2 = d2, best = std::sqrt(d2);
+      best_e = e, best_s = s, best_d2 = d2;
       best_dx = dx, best_dy = dy, best_w = w;
     }
   }
   if (best_e < 0) return false;
+  const double best = std::sqrt(best_d2);
   const double xa = g.x[best_e], l = g.x[best_e + 1] - xa;
-  double dN[4], ddN[4];
   out->element = best_e;
   out->s = best_s;
-  Hermite(best_s, l, out->N, dN, ddN);
+  {  // Hermite shape functions (as Hermite(), without the derivatives)
+    const double x = best_s / l, x2 = x * x, x3 = x2 * x;
+    out->N[0] = 1 - 3 * x2 + 2 * x3;
+    out->N[1] = l * (x - 2 * x2 + x3);
+    out->N[2] = 3 * x2 - 2 * x3;
+    out->N[3] = l * (-x2 + x3);
+  }
   out->cx = xa + best_s;
   out->cy = best_w;
   out->dist = best;

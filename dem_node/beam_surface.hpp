@@ -52,8 +52,10 @@ class BeamSurface {
 
  private:
   const BeamGeometry* g_ = nullptr;
-  std::vector<double> c_;  ///< per element: 4 coefficients of w, 4 of w_dot
+  std::vector<double> c_;     ///< per element: 4 coefficients of w, 4 of w_dot
+  std::vector<double> wmax_;  ///< per element: an upper bound of w over it
   double top_ = 0;
+  double uniform_l_ = 0;  ///< element length of a uniform mesh, else 0
 };
 
 /// Finds the closest centreline point to (px, py) over the elements within reach of

@@ -495,7 +495,7 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
     const double xi_dot = sp.ny * sp.w_dot - (sp.nx * vx + sp.ny * vy);
     const double vt = (-vx * sp.ny + (vy - sp.w_dot) * sp.nx) - w * r_[i];
     // Disk–beam: R* = R_disk, m* = the disk's mass (documented choice, docs/coupling.md).
-    cs.push_back({i, sp, xi, xi_dot, vt, beam_pc_[i]});
+    cs.push_back({i, &sp, xi, xi_dot, vt, &beam_pc_[i]});
   }
   const int m = static_cast<int>(cs.size());
   std::vector<double>& dxi = beam_dxi_;
@@ -514,9 +514,9 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
         double s = 0;
         for (int i = 0; i < 4; ++i)
           for (int j = 0; j < 4; ++j)
-            s += cs[a].sp.N[i] * cs[b].sp.N[j] *
-                 beam_.compliance(2 * cs[a].sp.element + i, 2 * cs[b].sp.element + j);
-        gm(a, b) = s * cs[a].sp.ny * cs[b].sp.ny;
+            s += cs[a].sp->N[i] * cs[b].sp->N[j] *
+                 beam_.compliance(2 * cs[a].sp->element + i, 2 * cs[b].sp->element + j);
+        gm(a, b) = s * cs[a].sp->ny * cs[b].sp->ny;
       }
     const double cv = beam_.velocity_factor;
     auto eval = [&](const Eigen::VectorXd& F, Eigen::VectorXd* r, Eigen::MatrixXd* J) {
@@ -527,7 +527,7 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
         const double xi = cs[a].xi - d[a], xd = cs[a].xi_dot - cv * d[a];
         double fa = 0, slope = 0;
         if (xi > 0) {
-          const NormalOut o = kernel_->normal(cs[a].pc, mc_, xi, xd);
+          const NormalOut o = kernel_->normal(*cs[a].pc, mc_, xi, xd);
           fa = o.fn;
           if (fa > 0 || mc_.attraction) slope = o.kn + cv * o.cn;
         }
@@ -539,7 +539,7 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
     Eigen::MatrixXd J;
     if (m == 1) {
       // Scalar: the residual increases strictly with F; root in [0, F_trial].
-      double lo = 0, hi = kernel_->normal(cs[0].pc, mc_, cs[0].xi, cs[0].xi_dot).fn;
+      double lo = 0, hi = kernel_->normal(*cs[0].pc, mc_, cs[0].xi, cs[0].xi_dot).fn;
       eval(F, &res, &J);
       if (res[0] < 0) {
         F[0] = hi;
@@ -570,7 +570,7 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
       dxi[a] = d[a];
       const double xi = cs[a].xi - d[a];
       no[a] = xi > 0
-                  ? kernel_->normal(cs[a].pc, mc_, xi, cs[a].xi_dot - beam_.velocity_factor * d[a])
+                  ? kernel_->normal(*cs[a].pc, mc_, xi, cs[a].xi_dot - beam_.velocity_factor * d[a])
                   : NormalOut{0, 0, 0, 0};
       no[a].fn = F[a];  // the solved force (equal to the law at the solved overlap)
     }
@@ -580,8 +580,8 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
     for (auto& v : L) v.resize(m);
     for (int a = 0; a < m; ++a) {
       const C& k = cs[a];
-      L[0][a] = k.xi, L[1][a] = k.xi_dot, L[2][a] = k.vt, L[3][a] = k.pc.k0;
-      L[4][a] = k.pc.rstar, L[5][a] = k.pc.mstar, L[6][a] = k.pc.e_over_g;
+      L[0][a] = k.xi, L[1][a] = k.xi_dot, L[2][a] = k.vt, L[3][a] = k.pc->k0;
+      L[4][a] = k.pc->rstar, L[5][a] = k.pc->mstar, L[6][a] = k.pc->e_over_g;
       L[7][a] = beam_hist_[k.disk];
     }
     LawArgs la{L[0].data(), L[1].data(), L[2].data(), L[3].data(), L[4].data(), L[5].data(),
@@ -606,25 +606,25 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
     // Tangential force with the (solved) normal force, explicit (docs/coupling.md).
     double ft;
     if (implicit) {
-      ft = kernel_->tangential(k.pc, mc_, no[a], std::max(xi, 0.0), k.vt, h_, &beam_hist_[i]);
+      ft = kernel_->tangential(*k.pc, mc_, no[a], std::max(xi, 0.0), k.vt, h_, &beam_hist_[i]);
     } else {
       ft = beam_law_[9][a];
       beam_hist_[i] = beam_law_[7][a];
     }
-    const double fx = no[a].fn * k.sp.nx - ft * k.sp.ny, fy = no[a].fn * k.sp.ny + ft * k.sp.nx;
+    const double fx = no[a].fn * k.sp->nx - ft * k.sp->ny, fy = no[a].fn * k.sp->ny + ft * k.sp->nx;
     f_[0][i] += fx;
     f_[1][i] += fy;
     f_[2][i] -= r_[i] * ft;
     if (kernel_->roll) fn_sum_[i] += std::fabs(no[a].fn);
     beam_cf_[i] = {fx,
                    fy,
-                   k.sp.cx + beam_.half_thickness * k.sp.nx,
-                   k.sp.cy + beam_.half_thickness * k.sp.ny,
-                   k.sp.nx,
-                   k.sp.ny};
+                   k.sp->cx + beam_.half_thickness * k.sp->nx,
+                   k.sp->cy + beam_.half_thickness * k.sp->ny,
+                   k.sp->nx,
+                   k.sp->ny};
     // Reaction on the beam: its vertical component as consistent nodal loads (Hermite shape
     // functions, SPEC §2); the horizontal one has no beam DOF and goes to the supports.
-    for (int q = 0; q < 4; ++q) (*load)[2 * k.sp.element + q] -= fy * k.sp.N[q];
+    for (int q = 0; q < 4; ++q) (*load)[2 * k.sp->element + q] -= fy * k.sp->N[q];
     re.beam_y -= fy;
   }
 }

@@ -161,9 +161,9 @@ class DemSystem {
   BeamSurface surf_;  ///< the beam of the current DEM step
   struct BeamCandidate {
     int disk;
-    SurfacePoint sp;
+    const SurfacePoint* sp;  ///< into cand_
     double xi, xi_dot, vt;
-    PairConst pc;
+    const PairConst* pc;  ///< into beam_pc_
   };
   std::vector<BeamCandidate> beam_cs_;  // per-step scratch of BeamForces
   std::vector<double> beam_dxi_;

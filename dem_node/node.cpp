@@ -8,6 +8,9 @@
 #include <gleb/node_status_t.hpp>
 #include <gleb/run_header_t.hpp>
 #include <gleb/step_cmd_t.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <optional>
@@ -34,6 +37,72 @@ BeamKinematics Kin(const beam_state_t& b, bool pred) {
   }
   return k;
 }
+
+std::string Sci(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3e", v);
+  return b;
+}
+
+/// Energy guard (docs/coupling.md, "Energy guard"). The coupled system is passive: with gravity
+/// as potential energy, E = E_beam + E_disks - (work of the beam loads) can only decrease
+/// (contact and Rayleigh damping, friction, rolling resistance). The guard fires when
+/// E(t) - E(0) > kTolerance * S(t), S(t) = the largest kinetic energy (beam + disks) so far +
+/// kFloor * sum m_i max(g, 1) R_i. Not counted: the elastic energy stored in the contacts (below
+/// 1e-5 of S on the shipped scenes: it only makes E(t) lower while contacts are loaded, except
+/// for what the initial state stores, the resting disks' weight overlap). The legitimate schemes'
+/// own energy errors (the window-lagged exchange of `serial`/`parallel`, the trapezoidal load
+/// work of first-order Galerkin–Newmark) stay below 1 % of S on every shipped and tested scene
+/// (docs/coupling.md lists the margins); the unstable runs pass 5 % within milliseconds of the
+/// start of the growth and reach 1e2..1e4 x S before any other guard (or none) fires.
+class EnergyGuard {
+ public:
+  static constexpr double kTolerance = 0.05;
+  static constexpr double kFloor = 1e-6;
+
+  /// Throws std::runtime_error when the guard fires; `what` names the implementation/scheme.
+  void Check(double t, const beam_state_t& b, const DemSystem& d, double g,
+             const std::string& what) {
+    const double ke_d = d.KineticEnergy();
+    double pe_d = 0;
+    for (int i = 0; i < d.num_disks(); ++i) pe_d += d.mass(i) * g * d.y()[i];
+    const double ke = b.kinetic_energy + ke_d;
+    const double e = ke + b.potential_energy + pe_d - b.load_work;
+    if (!e0_) {
+      double w = 0;
+      for (int i = 0; i < d.num_disks(); ++i) w += d.mass(i) * std::max(g, 1.0) * d.radius(i);
+      e0_ = e;
+      floor_ = kFloor * w;
+    }
+    ke_max_ = std::max(ke_max_, ke);
+    const double gain = e - *e0_, scale = ke_max_ + floor_;
+    if (gain / scale > worst_) {
+      worst_ = gain / scale;
+      worst_t_ = t;
+    }
+    if (gain > kTolerance * scale)
+      throw std::runtime_error(
+          "energy guard: the coupled system gained " + Sci(gain) + " J since t = 0 by t = " +
+          std::to_string(t) + " s (E = " + Sci(e) + " J: beam kinetic " + Sci(b.kinetic_energy) +
+          " + potential " + Sci(b.potential_energy) + ", disks kinetic " + Sci(ke_d) +
+          " + potential " + Sci(pe_d) + ", minus the beam loads' work " + Sci(b.load_work) +
+          "; E(0) = " + Sci(*e0_) + " J), above " + std::to_string(static_cast<int>(kTolerance * 100)) +
+          " % of the largest kinetic energy so far (" + Sci(scale) +
+          " J). Beam, disks and contacts are passive, so this is likely a numerical instability "
+          "of " +
+          what +
+          "; try beam.implementation = \"galerkin-newmark\" or \"generalized-alpha\" with "
+          "coupling.scheme = \"serial-compliant\" (stiff contacts), or a smaller coupling.window "
+          "(coupling.energy_guard = false turns this check off)");
+  }
+  bool active() const { return e0_.has_value(); }
+  double worst() const { return worst_; }
+  double worst_time() const { return worst_t_; }
+
+ private:
+  std::optional<double> e0_;
+  double floor_ = 0, ke_max_ = 0, worst_ = -1e300, worst_t_ = 0;
+};
 
 class DemNode {
  public:
@@ -70,6 +139,11 @@ class DemNode {
           }
           last_coord = std::chrono::steady_clock::now();
           if (c.action == step_cmd_t::ACTION_STOP) {
+            if (energy_.active())
+              Log(kNode, "energy guard: largest gain " + Sci(energy_.worst()) +
+                             " of the kinetic-energy scale (at t = " +
+                             std::to_string(energy_.worst_time()) + " s; fires at " +
+                             Sci(EnergyGuard::kTolerance) + ")");
             Status(node_status_t::DONE, done_step_, "stopped by the coordinator");
             return c.ok ? 0 : 1;
           }
@@ -288,6 +362,13 @@ class DemNode {
         throw std::runtime_error("BEAM_STATE " + std::to_string(s) + " has no free prediction");
       bw.free_end = Kin(it->second, true);
     }
+    // Beam state s and the disks are both at t_s here (before the window).
+    const beam_state_t& b = it->second;
+    if (s_.energy_guard && std::isfinite(b.kinetic_energy) && std::isfinite(b.potential_energy) &&
+        std::isfinite(b.load_work))
+      energy_.Check(s_.time(s), b, *dem_, s_.gravity,
+                    "beam.implementation = \"" + implementation_ + "\" with coupling.scheme = \"" +
+                        s_.scheme + "\"");
     WindowResult r = dem_->Window(s_.time(s), bw);
     contacts_ = r.beam_contacts;
     window_react_ = r.reactions;
@@ -335,6 +416,7 @@ class DemNode {
   int contacts_ = 0;
   Reactions window_react_;
   double max_overlap_ = 0;
+  EnergyGuard energy_;
 };
 
 }  // namespace

@@ -67,6 +67,7 @@ class FemNode {
     integ_ = MakeIntegrator(s.beam.implementation, opt);
     gravity_ = s.beam.gravity ? model_.UniformLoad(-model_.mass_per_length() * s.gravity)
                               : Eigen::VectorXd::Zero(model_.num_full_dof());
+    gravity_free_ = model_.ToFree(gravity_);
     u0_ = Eigen::VectorXd::Zero(model_.num_full_dof());
     if (s.beam.initial_state == "static")
       u0_ = model_.StaticSolve(gravity_ + model_.LoadVector(Loads(s.beam.initial_loads), 0.0));
@@ -151,6 +152,17 @@ class FemNode {
   }
 
   Eigen::VectorXd External(double t) const { return gravity_ + model_.LoadVector(loads_, t); }
+  /// The scene's beam loads without gravity on the free DOFs (they do work; gravity is potential).
+  Eigen::VectorXd Applied(double t) const { return model_.ToFree(model_.LoadVector(loads_, t)); }
+
+  /// Mechanical energy of the state (u, v) on the free DOFs, and the load work so far
+  /// (beam_state_t). The same for every implementation: the model's M and K, not the
+  /// integrator's internal (e.g. modal) variables.
+  void SetEnergy(const Eigen::VectorXd& u, const Eigen::VectorXd& v, beam_state_t* b) const {
+    b->kinetic_energy = 0.5 * v.dot(model_.M() * v);
+    b->potential_energy = 0.5 * u.dot(model_.K() * u) - gravity_free_.dot(u);
+    b->load_work = load_work_;
+  }
 
   void InitIntegrator(const Eigen::VectorXd& contact0) {
     initial_load_ = contact0;
@@ -197,6 +209,7 @@ class FemNode {
         throw std::runtime_error("blow-up: non-finite beam state at node " + std::to_string(i) +
                                  ", t = " + std::to_string(s_.time(k)) + " s");
     }
+    SetEnergy(integ_->u(), integ_->v(), b.get());
     b->num_pred = 0;
     if (compliant_) Predict(k, b.get());
     return b;
@@ -219,6 +232,7 @@ class FemNode {
         b.w_dot.push_back(0.0);
         b.theta_dot.push_back(0.0);
       }
+      SetEnergy(model_.ToFree(u0_), Eigen::VectorXd::Zero(model_.num_free_dof()), &b);
       b.num_pred = 0;
       bus_->Publish(Ch(kBeamState), b);
     }
@@ -312,7 +326,12 @@ class FemNode {
       if (it == loads_in_.end()) return;
       fc = it->second;
     }
+    const Eigen::VectorXd u_before = integ_->u();
     integ_->Step(model_.ToFree(External(s_.time(s + 1)) + fc));
+    // Work of the applied loads over the window (trapezoidal: exact for the average-acceleration
+    // rule's energy balance, second order otherwise).
+    load_work_ +=
+        0.5 * (Applied(s_.time(s)) + Applied(s_.time(s + 1))).dot(integ_->u() - u_before);
     done_step_ = s;
     want_.reset();
     loads_in_.erase(loads_in_.begin(), loads_in_.upper_bound(need));
@@ -326,7 +345,8 @@ class FemNode {
   BeamModel model_;
   std::vector<Load> loads_;
   std::unique_ptr<TimeIntegrator> integ_;
-  Eigen::VectorXd gravity_, u0_, initial_load_;
+  Eigen::VectorXd gravity_, gravity_free_, u0_, initial_load_;
+  double load_work_ = 0;  ///< J, work of the scene's beam loads since t = 0
   bool compliant_ = false, parallel_ = false, initialised_ = false, started_ = false;
   beam_model_t bm_;
   std::shared_ptr<Inbox> inbox_;

@@ -204,6 +204,8 @@ class LoggerNode {
     series_.emplace("/beam/theta", h5::Series(f, "/beam/theta", nn, "rad"));
     series_.emplace("/beam/w_dot", h5::Series(f, "/beam/w_dot", nn, "m/s"));
     series_.emplace("/beam/theta_dot", h5::Series(f, "/beam/theta_dot", nn, "rad/s"));
+    for (const char* n : {"/beam/kinetic_energy", "/beam/potential_energy", "/beam/load_work"})
+      series_.emplace(n, h5::Series(f, n, 0, "J"));
     if (s_.needs_dem()) {
       h5::MakeGroups(f, "/dem");
       const int nd = static_cast<int>(s_.dem.disks.size());
@@ -267,6 +269,9 @@ class LoggerNode {
     Append("/beam/theta", b.theta);
     Append("/beam/w_dot", b.w_dot);
     Append("/beam/theta_dot", b.theta_dot);
+    Append("/beam/kinetic_energy", b.kinetic_energy);
+    Append("/beam/potential_energy", b.potential_energy);
+    Append("/beam/load_work", b.load_work);
     if (s_.needs_dem()) {
       const dem_state_t& d = *di->second;
       Append("/dem/time", s_.time(k));
