@@ -14,3 +14,4 @@ target_link_libraries(dem_node PRIVATE gleb_dem_node CLI11::CLI11)
 # The pair loop is built for several ISAs (pair_kernel.cpp); without FMA contraction they give
 # bitwise the same numbers.
 set_source_files_properties(pair_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(beam_surface.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "dem_node/pair_kernel.hpp"
+
 namespace gleb::dem {
 
 void Hermite(double s, double l, double N[4], double dN[4], double ddN[4]) {
@@ -72,7 +74,6 @@ void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
   uniform_l_ = ne > 0 ? (g.x[ne] - g.x[0]) / ne : 0;
   for (int e = 0; e < ne && uniform_l_ > 0; ++e)
     if (std::fabs(g.x[e + 1] - g.x[e] - uniform_l_) > 1e-12 * uniform_l_) uniform_l_ = 0;
-  for (int i = 0; i < g.num_nodes(); ++i) top_ = std::max(top_, k.u[2 * i]);
   for (int e = 0; e < ne; ++e) {
     const double l = g.x[e + 1] - g.x[e], il = 1 / l, il2 = il * il;
     // Hermite cubics in powers of s: N0 = 1 - 3 s^2/l^2 + 2 s^3/l^3, N1 = s - 2 s^2/l + s^3/l^2,
@@ -86,25 +87,162 @@ void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
       c[2] = 3 * (w1 - w0) * il2 - (2 * t0 + t1) * il;
       c[3] = 2 * (w0 - w1) * il2 * il + (t0 + t1) * il2;
     }
-    // Highest point of the element: the ends or a stationary point of the cubic inside, with
-    // a margin for rounding (it only serves to skip elements that cannot be closest).
-    const double* c = &c_[8 * e];
-    auto w = [&](double x) { return c[0] + x * (c[1] + x * (c[2] + x * c[3])); };
-    double hi = std::max(w(0), w(l));
-    const double qa = 3 * c[3], qb = 2 * c[2], qc = c[1];  // w'(s) = qa s^2 + qb s + qc
-    if (qa != 0) {
-      const double disc = qb * qb - 4 * qa * qc;
-      if (disc >= 0) {
-        const double sq = std::sqrt(disc);
-        for (const double r : {(-qb + sq) / (2 * qa), (-qb - sq) / (2 * qa)})
-          if (r > 0 && r < l) hi = std::max(hi, w(r));
-      }
-    } else if (qb != 0) {
-      const double r = -qc / qb;
-      if (r > 0 && r < l) hi = std::max(hi, w(r));
-    }
+    // An upper bound of w over the element: the largest Bezier control value of the cubic
+    // (convex hull), w0, w0 + l t0 / 3, w1 - l t1 / 3, w1; a margin covers rounding (it only
+    // serves to skip elements that cannot hold the closest point).
+    const double w0 = k.u[2 * e], t0 = k.u[2 * e + 1], w1 = k.u[2 * e + 2], t1 = k.u[2 * e + 3];
+    const double hi = std::max(std::max(w0, w1), std::max(w0 + l * t0 / 3, w1 - l * t1 / 3));
     wmax_[e] = hi + 1e-9 * l;
+    top_ = std::max(top_, wmax_[e]);
   }
+}
+
+namespace {
+
+// The closest-point Newton of ClosestBatch over candidates [0, m), branch-free so that it
+// vectorizes; built for the generic ISA, AVX2 and AVX-512 like the pair loop (same numbers:
+// no FMA contraction in this file). Out per candidate: element, s, d2, dx, dy, w and whether
+// the full search is needed.
+struct BatchArgs {
+  const int* idx;
+  const double *px, *py, *r;
+  double r_add, x0, xn, il;
+  int ne;
+  const double *gx, *c, *wm;
+  int* e;
+  double *s, *d2, *dx, *dy, *w;
+  int* full;
+};
+
+inline __attribute__((always_inline)) void BatchNewton(const BatchArgs& a, int m) {
+  const int* __restrict idx = a.idx;
+  const double* __restrict px = a.px;
+  const double* __restrict py = a.py;
+  const double* __restrict rr = a.r;
+  const double* __restrict gx = a.gx;
+  const double* __restrict cc = a.c;
+  const double* __restrict wm = a.wm;
+  int* __restrict eo = a.e;
+  double* __restrict so = a.s;
+  double* __restrict d2o = a.d2;
+  double* __restrict dxo = a.dx;
+  double* __restrict dyo = a.dy;
+  double* __restrict wo = a.w;
+  int* __restrict fo = a.full;
+  const int ne = a.ne;
+  const double x0 = a.x0, xn = a.xn, il = a.il, r_add = a.r_add;
+#pragma GCC ivdep
+  for (int k = 0; k < m; ++k) {
+    const int i = idx[k];
+    const double p = px[i], q = py[i], reach = rr[i] + r_add;
+    // The element holding p (as upper_bound would pick it), then Newton from the vertical
+    // projection, a fixed three iterations: from that start the error after two is already
+    // far below rounding (quadratic convergence; see Closest).
+    const int e_raw = static_cast<int>((p - x0) * il);
+    int e = e_raw < 0 ? 0 : e_raw > ne - 1 ? ne - 1 : e_raw;
+    e = ((e > 0) & (gx[e] > p)) ? e - 1 : e;  // & not &&: both loads are in range
+    e = ((e + 1 < ne) & (gx[e + 1] <= p)) ? e + 1 : e;
+    const double xa = gx[e], l = gx[e + 1] - xa;
+    const double c0 = cc[8 * e], c1 = cc[8 * e + 1], c2 = cc[8 * e + 2], c3 = cc[8 * e + 3];
+    auto clampl = [l](double v) { return v < 0 ? 0.0 : v > l ? l : v; };
+    auto newton = [&](double s) {
+      const double w = c0 + s * (c1 + s * (c2 + s * c3));
+      const double dw = c1 + s * (2 * c2 + s * 3 * c3);
+      const double ddw = 2 * c2 + s * 6 * c3;
+      const double gs = -(p - xa - s) - (q - w) * dw;
+      const double hs = 1 + dw * dw - (q - w) * ddw;
+      const double sn = clampl(s - gs / (hs > 0 ? hs : 1.0));
+      return hs > 0 ? sn : s;
+    };
+    // Written out, not a loop. Two iterations are not enough on a strongly bent beam
+    // (tests/unit/contact_test.cpp: BatchedClosestPointAgreesWithTheFullSearch fails with two).
+    const double s = newton(newton(newton(clampl(p - xa))));
+    const double w = c0 + s * (c1 + s * (c2 + s * c3));
+    const double dx = p - (xa + s), dy = q - w, d2 = dx * dx + dy * dy;
+    // A neighbour element in reach whose bound beats d2 might hold a closer point; a centre
+    // beyond the beam's ends, or a reach longer than an element (more than the two neighbours
+    // in reach), is unusual: all of these go to the full search.
+    const double gl = p - xa, gr = xa + l - p;
+    const double ul = std::max(q - wm[e > 0 ? e - 1 : e], 0.0);
+    const double ur = std::max(q - wm[e + 1 < ne ? e + 1 : e], 0.0);
+    const bool left = (e > 0) & (p - reach < xa) & (gl * gl + ul * ul < d2);
+    const bool right = (e + 1 < ne) & (p + reach >= xa + l) & (gr * gr + ur * ur < d2);
+    fo[k] = left | right | (p < x0) | (p > xn) | (reach >= l);
+    eo[k] = e;
+    so[k] = s;
+    d2o[k] = d2;
+    dxo[k] = dx;
+    dyo[k] = dy;
+    wo[k] = w;
+  }
+}
+void BatchGeneric(const BatchArgs& a, int m) { BatchNewton(a, m); }
+__attribute__((target("avx2"))) void BatchAvx2(const BatchArgs& a, int m) { BatchNewton(a, m); }
+__attribute__((target("avx512f,avx512dq,avx512vl"))) void BatchAvx512(const BatchArgs& a, int m) {
+  BatchNewton(a, m);
+}
+
+}  // namespace
+
+int BeamSurface::ClosestBatch(const int* idx, int m, const double* px, const double* py,
+                              const double* r, double r_add, SurfacePoint* out, int* fallback) {
+  const BeamGeometry& g = *g_;
+  const int ne = g.num_nodes() - 1;
+  int nf = 0;
+  if (uniform_l_ <= 0 || ne < 1) {
+    for (int k = 0; k < m; ++k) fallback[nf++] = k;
+    return nf;
+  }
+  // Scratch (Reserve), indexed from the first candidate's disk: candidate k of a call on a
+  // block of disks [b, e) uses slot idx[0] + k < e, so thread blocks never share a slot.
+  const int off = m > 0 ? idx[0] : 0;
+  BatchArgs a{idx,
+              px,
+              py,
+              r,
+              r_add,
+              g.x[0],
+              g.x[ne],
+              1 / uniform_l_,
+              ne,
+              g.x.data(),
+              c_.data(),
+              wmax_.data(),
+              be_.data() + off,
+              bs_.data() + off,
+              bd2_.data() + off,
+              bdx_.data() + off,
+              bdy_.data() + off,
+              bw_.data() + off,
+              bfull_.data() + off};
+  static const int isa = DemIsa();
+  (isa == 2 ? BatchAvx512 : isa == 1 ? BatchAvx2 : BatchGeneric)(a, m);
+  for (int k = 0; k < m; ++k) {
+    if (a.full[k]) {
+      fallback[nf++] = k;
+      continue;
+    }
+    const int i = idx[k], e = a.e[k];
+    const double s = a.s[k], d2 = a.d2[k], dx = a.dx[k], dy = a.dy[k];
+    const double xa = g.x[e], l = g.x[e + 1] - xa;
+    SurfacePoint& o = out[i];
+    const double d = std::sqrt(d2);
+    o.element = e;
+    o.s = s;
+    const double x = s / l, x2 = x * x, x3 = x2 * x;
+    o.N[0] = 1 - 3 * x2 + 2 * x3;
+    o.N[1] = l * (x - 2 * x2 + x3);
+    o.N[2] = 3 * x2 - 2 * x3;
+    o.N[3] = l * (-x2 + x3);
+    o.cx = xa + s;
+    o.cy = a.w[k];
+    o.dist = d;
+    o.nx = d > 0 ? dx / d : 0.0;
+    o.ny = d > 0 ? dy / d : 1.0;
+    const double* v = &c_[8 * e + 4];
+    o.w_dot = v[0] + s * (v[1] + s * (v[2] + s * v[3]));
+  }
+  return nf;
 }
 
 bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out) const {
@@ -181,6 +319,11 @@ bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out)
   const double* c = &c_[8 * best_e + 4];
   out->w_dot = c[0] + best_s * (c[1] + best_s * (c[2] + best_s * c[3]));
   return true;
+}
+
+void BeamSurface::Reserve(int n) {
+  be_.resize(n), bfull_.resize(n);
+  for (auto* v : {&bs_, &bd2_, &bdx_, &bdy_, &bw_}) v->resize(n);
 }
 
 bool ClosestPoint(const BeamGeometry& g, const BeamKinematics& k, double px, double py,

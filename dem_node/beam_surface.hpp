@@ -47,7 +47,15 @@ class BeamSurface {
   void Prepare(const BeamGeometry& g, const BeamKinematics& k);
   /// As ClosestPoint below, for the prepared state.
   bool Closest(double px, double py, double reach, SurfacePoint* out) const;
-  /// Highest centreline node (m): no disk centre above it + reach can touch the beam.
+  /// Closest points of the disks idx[0..m) (centres px, py, reach r + r_add): fills out[i]
+  /// for most, and lists in fallback the positions k (returned count) that need Closest (a
+  /// neighbour element may hold a closer point, a centre beyond the beam ends, a reach longer
+  /// than an element, a non-uniform mesh). Fixed work per disk, no data-dependent loops.
+  /// Needs Reserve(number of disks) first; calls on disjoint disk blocks may run in parallel.
+  int ClosestBatch(const int* idx, int m, const double* px, const double* py, const double* r,
+                   double r_add, SurfacePoint* out, int* fallback);
+  void Reserve(int n);
+  /// An upper bound of the centreline (m): no disk centre above it + reach can touch the beam.
   double top_node() const { return top_; }
 
  private:
@@ -55,7 +63,9 @@ class BeamSurface {
   std::vector<double> c_;     ///< per element: 4 coefficients of w, 4 of w_dot
   std::vector<double> wmax_;  ///< per element: an upper bound of w over it
   double top_ = 0;
-  double uniform_l_ = 0;  ///< element length of a uniform mesh, else 0
+  double uniform_l_ = 0;         ///< element length of a uniform mesh, else 0
+  std::vector<int> be_, bfull_;  ///< ClosestBatch scratch, per disk slot
+  std::vector<double> bs_, bd2_, bdx_, bdy_, bw_;
 };
 
 /// Finds the closest centreline point to (px, py) over the elements within reach of

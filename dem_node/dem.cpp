@@ -353,6 +353,9 @@ void DemSystem::ComputeForces(double t, const BeamKinematics* beam, bool complia
   if (beam) {
     surf_.Prepare(beam_, *beam);
     cand_.resize(n_);
+    bc_idx_.resize(n_);
+    bc_fb_.resize(n_);
+    surf_.Reserve(n_);
     BeamCandidates(0, n_);
   }
   Boundaries(t, beam != nullptr, compliant, load, contacts, max_overlap);
@@ -462,13 +465,23 @@ void DemSystem::Finish(int b, int e) {
 }
 
 void DemSystem::BeamCandidates(int b, int e) {
-  // Each disk's own slot: the closest point of the beam for disks that can reach it.
+  // Each disk's own slot: the closest point of the beam for disks that can reach it. The
+  // block's candidates are listed in its own slice of bc_idx_ and searched in one batch.
   const double top = surf_.top_node() + beam_.half_thickness;
+  const double* x = q_[0][0].data();
+  const double* y = q_[1][0].data();
+  int* idx = bc_idx_.data() + b;
+  int* fb = bc_fb_.data() + b;
+  int m = 0;
   for (int i = b; i < e; ++i) {
-    const double px = q_[0][0][i], py = q_[1][0][i];
     cand_[i].element = -1;
-    if (py - r_[i] > top) continue;  // far above the highest point of the beam
-    if (!surf_.Closest(px, py, r_[i] + beam_.half_thickness, &cand_[i])) cand_[i].element = -1;
+    if (y[i] - r_[i] <= top) idx[m++] = i;  // else far above the highest point of the beam
+  }
+  const int nf =
+      surf_.ClosestBatch(idx, m, x, y, r_.data(), beam_.half_thickness, cand_.data(), fb);
+  for (int k = 0; k < nf; ++k) {
+    const int i = idx[fb[k]];
+    if (!surf_.Closest(x[i], y[i], r_[i] + beam_.half_thickness, &cand_[i])) cand_[i].element = -1;
   }
 }
 
@@ -737,6 +750,9 @@ void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen
     if (beam) {
       surf_.Prepare(beam_, *beam);
       cand_.resize(n_);
+      bc_idx_.resize(n_);
+      bc_fb_.resize(n_);
+      surf_.Reserve(n_);
     }
     std::exception_ptr err;
     int bad = 0;

@@ -158,7 +158,8 @@ class DemSystem {
   std::vector<double> beam_hist_;
   std::vector<char> in_contact_, beam_touch_;
   std::vector<SurfacePoint> cand_;
-  BeamSurface surf_;  ///< the beam of the current DEM step
+  BeamSurface surf_;                 ///< the beam of the current DEM step
+  std::vector<int> bc_idx_, bc_fb_;  ///< closest-point batch scratch (per thread block)
   struct BeamCandidate {
     int disk;
     const SurfacePoint* sp;  ///< into cand_

@@ -1,5 +1,9 @@
 #include "dem_node/node.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <gleb/beam_model_t.hpp>
 #include <gleb/beam_state_t.hpp>
 #include <gleb/contact_load_t.hpp>
@@ -8,9 +12,6 @@
 #include <gleb/node_status_t.hpp>
 #include <gleb/run_header_t.hpp>
 #include <gleb/step_cmd_t.hpp>
-#include <algorithm>
-#include <cmath>
-#include <cstdio>
 #include <map>
 #include <memory>
 #include <optional>
@@ -76,17 +77,25 @@ class EnergyGuard {
     }
     ke_max_ = std::max(ke_max_, ke);
     const double gain = e - *e0_, scale = ke_max_ + floor_;
+    if (std::getenv("GLEB_ENERGY_TRACE") &&
+        (trace_++ % std::atoi(std::getenv("GLEB_ENERGY_TRACE"))) == 0)
+      std::fprintf(stderr,
+                   "ETRACE %.6f gain %.4e scale %.4e ratio %.4e kebeam %.4e ked %.4e pe_b %.4e "
+                   "pe_d %.4e work %.4e\n",
+                   t, gain, scale, gain / scale, b.kinetic_energy, ke_d, b.potential_energy, pe_d,
+                   b.load_work);
     if (gain / scale > worst_) {
       worst_ = gain / scale;
       worst_t_ = t;
     }
-    if (gain > kTolerance * scale)
+    if (gain > kTolerance * scale && !std::getenv("GLEB_ENERGY_NOFIRE"))
       throw std::runtime_error(
-          "energy guard: the coupled system gained " + Sci(gain) + " J since t = 0 by t = " +
-          std::to_string(t) + " s (E = " + Sci(e) + " J: beam kinetic " + Sci(b.kinetic_energy) +
-          " + potential " + Sci(b.potential_energy) + ", disks kinetic " + Sci(ke_d) +
-          " + potential " + Sci(pe_d) + ", minus the beam loads' work " + Sci(b.load_work) +
-          "; E(0) = " + Sci(*e0_) + " J), above " + std::to_string(static_cast<int>(kTolerance * 100)) +
+          "energy guard: the coupled system gained " + Sci(gain) +
+          " J since t = 0 by t = " + std::to_string(t) + " s (E = " + Sci(e) + " J: beam kinetic " +
+          Sci(b.kinetic_energy) + " + potential " + Sci(b.potential_energy) + ", disks kinetic " +
+          Sci(ke_d) + " + potential " + Sci(pe_d) + ", minus the beam loads' work " +
+          Sci(b.load_work) + "; E(0) = " + Sci(*e0_) + " J), above " +
+          std::to_string(static_cast<int>(kTolerance * 100)) +
           " % of the largest kinetic energy so far (" + Sci(scale) +
           " J). Beam, disks and contacts are passive, so this is likely a numerical instability "
           "of " +
@@ -102,6 +111,7 @@ class EnergyGuard {
  private:
   std::optional<double> e0_;
   double floor_ = 0, ke_max_ = 0, worst_ = -1e300, worst_t_ = 0;
+  long trace_ = 0;
 };
 
 class DemNode {
@@ -144,6 +154,11 @@ class DemNode {
                              " of the kinetic-energy scale (at t = " +
                              std::to_string(energy_.worst_time()) + " s; fires at " +
                              Sci(EnergyGuard::kTolerance) + ")");
+            if (std::getenv("GLEB_ENERGY_NOFIRE"))
+              std::fprintf(stderr, "EFINAL %s %s %s %s %.4e at %.6f steps %lld\n", s_.name.c_str(),
+                           s_.beam.implementation.c_str(), s_.scheme.c_str(), s_.path.c_str(),
+                           energy_.worst(), energy_.worst_time(),
+                           static_cast<long long>(done_step_));
             Status(node_status_t::DONE, done_step_, "stopped by the coordinator");
             return c.ok ? 0 : 1;
           }

@@ -51,8 +51,9 @@ GLEB_LAW_RANGE(law_l_m, LinearNormal, MindlinTangential)
 GLEB_LAW_RANGE(law_l_l, LinearNormal, LinearTangential)
 #undef GLEB_LAW_RANGE
 
-// 0 generic, 1 AVX2, 2 AVX-512 (the best the CPU has, or GLEB_DEM_ISA if it is lower).
-int Isa() {
+}  // namespace
+
+int DemIsa() {
   __builtin_cpu_init();
   int best = __builtin_cpu_supports("avx2") ? 1 : 0;
   if (best && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
@@ -64,6 +65,8 @@ int Isa() {
   return best;
 }
 
+namespace {
+int Isa() { return DemIsa(); }
 }  // namespace
 
 const char* PairRangeIsa() {

@@ -128,7 +128,10 @@ LawRangeFn SelectLawRange(const std::string& normal, const std::string& tangenti
 /// The pair-range function of a model combination for this machine (AVX2 if it has it, or
 /// the generic build; GLEB_DEM_ISA=generic forces the generic one).
 PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll);
-/// Which build SelectPairRange picks: "avx2" or "generic".
+/// The instruction set the DEM kernels use: 0 generic x86-64, 1 AVX2, 2 AVX-512 (the best the
+/// CPU has, or lower if GLEB_DEM_ISA = generic | avx2 says so).
+int DemIsa();
+/// Which build SelectPairRange picks: "generic", "avx2" or "avx512".
 const char* PairRangeIsa();
 
 }  // namespace gleb::dem
