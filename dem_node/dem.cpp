@@ -27,6 +27,8 @@ std::string Where(int disk, double t) {
 
 // Gear 5th-order corrector coefficients for second-order equations with velocity-dependent
 // forces (SPEC §4; Allen & Tildesley, Poschel & Schwager).
+constexpr int kBeamChunk = 32;  // disks per chunk of the parallel disk-beam search
+
 constexpr double kGear[6] = {3.0 / 16, 251.0 / 360, 1.0, 11.0 / 18, 1.0 / 6, 1.0 / 60};
 
 struct RollNone {
@@ -297,9 +299,9 @@ void DemSystem::PlaceInitial(const BeamKinematics& beam0) {
     }
 }
 
-void DemSystem::MaybeRebuild() {
+void DemSystem::MaybeRebuild(int known) {
   if (n_ == 0) return;
-  if (!nl_.NeedsRebuild(q_[0][0].data(), q_[1][0].data(), n_)) return;
+  if (known == 0 || (known < 0 && !nl_.NeedsRebuild(q_[0][0].data(), q_[1][0].data(), n_))) return;
   nl_.Build(q_[0][0].data(), q_[1][0].data(), r_.data(), n_, skin_);
   // Wall candidates: no disk moves more than skin/2 before the next build, so a disk farther
   // than its radius + skin from a wall cannot touch it until then (its history is zero).
@@ -741,7 +743,7 @@ void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen
     chk = Correct(0, n);
   } else {
     // One parallel region per step: every thread takes a contiguous block of disks (and of
-    // pairs); the serial parts (neighbour-list check, walls, disk–beam assembly) run in
+    // pairs); the serial parts (neighbour-list rebuild, walls, disk–beam assembly) run in
     // `single`. Each phase writes only its own block, so the numbers do not depend on the
     // thread count. Exceptions are carried out of the region and rethrown.
     load->setZero(2 * beam_.num_nodes());
@@ -756,16 +758,19 @@ void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen
     }
     std::exception_ptr err;
     int bad = 0;
+    moved_.assign(th, 0.0);  // per thread, for the neighbour-list check
 #pragma omp parallel num_threads(th) reduction(| : bad, chk)
     {
       const int nt = omp_get_num_threads(), id = omp_get_thread_num();
       const int b = n * id / nt, e = n * (id + 1) / nt;
       Predict(b, e);
+      moved_[id] = nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), n, b, e);
 #pragma omp barrier
 #pragma omp single
       {
         try {
-          MaybeRebuild();
+          const auto [lo, hi] = std::minmax_element(moved_.begin(), moved_.begin() + nt);
+          MaybeRebuild(*lo < 0 || *hi > nl_.Limit2() ? 1 : 0);
         } catch (...) {
           err = std::current_exception();
         }
@@ -775,7 +780,11 @@ void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen
         bad |= PairRange(static_cast<int>(np * id / nt), static_cast<int>(np * (id + 1) / nt));
 #pragma omp barrier
         Gather(b, e);
-        if (beam) BeamCandidates(b, e);
+        // The disks near the beam are the first rows of a layer: deal their search out in
+        // chunks, round robin, so that both threads share it.
+        if (beam)
+          for (int c = id * kBeamChunk; c < n; c += nt * kBeamChunk)
+            BeamCandidates(c, std::min(n, c + kBeamChunk));
 #pragma omp barrier
 #pragma omp single
         {

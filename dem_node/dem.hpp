@@ -128,7 +128,8 @@ class DemSystem {
   void Finish(int b, int e);  ///< gravity, rolling resistance
   int Correct(int b, int e);  ///< nonzero iff some position or velocity is not finite
   [[noreturn]] void ReportPairBlowUp(double t) const;
-  void MaybeRebuild();
+  /// Rebuilds the neighbour list if needed: known = 1 rebuild, 0 do not, -1 check here.
+  void MaybeRebuild(int known = -1);
   void CheckState(double t, int chk);
   double StableStepEstimate() const;
 
@@ -159,6 +160,7 @@ class DemSystem {
   std::vector<char> in_contact_, beam_touch_;
   std::vector<SurfacePoint> cand_;
   BeamSurface surf_;                 ///< the beam of the current DEM step
+  std::vector<double> moved_;        ///< per thread: largest displacement since the list build
   std::vector<int> bc_idx_, bc_fb_;  ///< closest-point batch scratch (per thread block)
   struct BeamCandidate {
     int disk;

@@ -6,14 +6,18 @@
 namespace gleb::dem {
 
 bool NeighborList::NeedsRebuild(const double* x, const double* y, int n) const {
-  if (static_cast<int>(x0_.size()) != n) return true;
-  const double lim = 0.25 * skin_ * skin_;
-  double worst = 0;  // one thread: it runs inside the step's serial part
-  for (int i = 0; i < n; ++i) {
+  const double m = MaxMoved2(x, y, n, 0, n);
+  return m < 0 || m > Limit2();
+}
+
+double NeighborList::MaxMoved2(const double* x, const double* y, int n, int b, int e) const {
+  if (static_cast<int>(x0_.size()) != n) return -1;
+  double worst = 0;
+  for (int i = b; i < e; ++i) {
     const double dx = x[i] - x0_[i], dy = y[i] - y0_[i];
     worst = std::max(worst, dx * dx + dy * dy);
   }
-  return worst > lim;
+  return worst;
 }
 
 void NeighborList::Build(const double* x, const double* y, const double* r, int n, double skin) {

@@ -16,6 +16,11 @@ class NeighborList {
   void Build(const double* x, const double* y, const double* r, int n, double skin);
   /// True when some particle moved more than skin/2 since the last build.
   bool NeedsRebuild(const double* x, const double* y, int n) const;
+  /// Largest squared displacement since the last build over particles [b, e) (-1 if the list
+  /// was built for another count), and the limit it is compared with: for a check split over
+  /// threads (NeedsRebuild is MaxMoved2(0, n) > Limit2()).
+  double MaxMoved2(const double* x, const double* y, int n, int b, int e) const;
+  double Limit2() const { return 0.25 * skin_ * skin_; }
 
   int num_pairs() const { return static_cast<int>(j_.size()); }
   int64_t builds() const { return builds_; }
