@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <gleb/beam_model_t.hpp>
 #include <gleb/beam_state_t.hpp>
 #include <gleb/contact_load_t.hpp>
@@ -47,71 +46,77 @@ std::string Sci(double v) {
 
 /// Energy guard (docs/coupling.md, "Energy guard"). The coupled system is passive: with gravity
 /// as potential energy, E = E_beam + E_disks - (work of the beam loads) can only decrease
-/// (contact and Rayleigh damping, friction, rolling resistance). The guard fires when
-/// E(t) - E(0) > kTolerance * S(t), S(t) = the largest kinetic energy (beam + disks) so far +
-/// kFloor * sum m_i max(g, 1) R_i. Not counted: the elastic energy stored in the contacts (below
-/// 1e-5 of S on the shipped scenes: it only makes E(t) lower while contacts are loaded, except
-/// for what the initial state stores, the resting disks' weight overlap). The legitimate schemes'
-/// own energy errors (the window-lagged exchange of `serial`/`parallel`, the trapezoidal load
-/// work of first-order Galerkin–Newmark) stay below 1 % of S on every shipped and tested scene
-/// (docs/coupling.md lists the margins); the unstable runs pass 5 % within milliseconds of the
-/// start of the growth and reach 1e2..1e4 x S before any other guard (or none) fires.
+/// (contact and Rayleigh damping, friction, rolling resistance), up to the elastic energy stored
+/// in the contacts, U_c >= 0, which E does not count: the true energy E + U_c cannot grow, so
+/// E(t) - E(0) <= U_c(0) - U_c(t) <= U_c(0). For disks resting under their weight on the beam
+/// U_c(0) <= (contact force) x (overlap) <= G xi_max, G = sum m_i max(g, 1) (the contact force
+/// grows with the overlap; xi_max = the largest disk-beam overlap so far). The guard fires when
+///   E(t) - E(0) > G xi_max + kTolerance * (K_max(t) + kFloor * sum m_i max(g, 1) R_i),
+/// K_max(t) = the largest kinetic energy (beam + disks) over [0, t]: the run has gained more
+/// than 5 % of the largest energy that ever moved. An instability creates energy that shows up
+/// as motion, so its gain is of the order of K_max itself (measured 1.2 .. 1.8 K_max on the
+/// unstable runs, where it passes 0.05 K_max within 3 ms), while the legitimate schemes' own
+/// energy errors stay below 2e-3 K_max (docs/coupling.md lists the margins per scene). The
+/// floor (the energy of lifting every disk by 1e-4 of its radius) keeps the first windows, when
+/// nothing moves yet, from firing on round-off and start-up transients (1.3e-11 J in the first
+/// window of the validation scenes, 1.3e-3 of the floor).
 class EnergyGuard {
  public:
   static constexpr double kTolerance = 0.05;
-  static constexpr double kFloor = 1e-6;
+  static constexpr double kFloor = 1e-4;
 
-  /// Throws std::runtime_error when the guard fires; `what` names the implementation/scheme.
-  void Check(double t, const beam_state_t& b, const DemSystem& d, double g,
-             const std::string& what) {
+  /// The beam state and the disks at the same time t; `overlap` is the largest disk-beam
+  /// overlap of the last window (0 before the first). Throws std::runtime_error when the guard
+  /// fires, naming the FEM implementation and the coupling scheme.
+  void Check(double t, const beam_state_t& b, const DemSystem& d, double g, double overlap,
+             const std::string& implementation, const std::string& scheme) {
     const double ke_d = d.KineticEnergy();
     double pe_d = 0;
     for (int i = 0; i < d.num_disks(); ++i) pe_d += d.mass(i) * g * d.y()[i];
     const double ke = b.kinetic_energy + ke_d;
     const double e = ke + b.potential_energy + pe_d - b.load_work;
     if (!e0_) {
-      double w = 0;
-      for (int i = 0; i < d.num_disks(); ++i) w += d.mass(i) * std::max(g, 1.0) * d.radius(i);
+      double wr = 0;
+      for (int i = 0; i < d.num_disks(); ++i) {
+        weight_ += d.mass(i) * std::max(g, 1.0);
+        wr += d.mass(i) * std::max(g, 1.0) * d.radius(i);
+      }
       e0_ = e;
-      floor_ = kFloor * w;
+      floor_ = kFloor * wr;
     }
     ke_max_ = std::max(ke_max_, ke);
-    const double gain = e - *e0_, scale = ke_max_ + floor_;
-    if (std::getenv("GLEB_ENERGY_TRACE") &&
-        (trace_++ % std::atoi(std::getenv("GLEB_ENERGY_TRACE"))) == 0)
-      std::fprintf(stderr,
-                   "ETRACE %.6f gain %.4e scale %.4e ratio %.4e kebeam %.4e ked %.4e pe_b %.4e "
-                   "pe_d %.4e work %.4e\n",
-                   t, gain, scale, gain / scale, b.kinetic_energy, ke_d, b.potential_energy, pe_d,
-                   b.load_work);
-    if (gain / scale > worst_) {
-      worst_ = gain / scale;
+    overlap_max_ = std::max(overlap_max_, overlap);
+    const double gain = e - *e0_, allowance = weight_ * overlap_max_, scale = ke_max_ + floor_;
+    const double ratio = (gain - allowance) / scale;
+    if (ratio > worst_) {
+      worst_ = ratio;
       worst_t_ = t;
     }
-    if (gain > kTolerance * scale && !std::getenv("GLEB_ENERGY_NOFIRE"))
+    if (ratio > kTolerance)
       throw std::runtime_error(
           "energy guard: the coupled system gained " + Sci(gain) +
           " J since t = 0 by t = " + std::to_string(t) + " s (E = " + Sci(e) + " J: beam kinetic " +
           Sci(b.kinetic_energy) + " + potential " + Sci(b.potential_energy) + ", disks kinetic " +
           Sci(ke_d) + " + potential " + Sci(pe_d) + ", minus the beam loads' work " +
-          Sci(b.load_work) + "; E(0) = " + Sci(*e0_) + " J), above " +
-          std::to_string(static_cast<int>(kTolerance * 100)) +
-          " % of the largest kinetic energy so far (" + Sci(scale) +
-          " J). Beam, disks and contacts are passive, so this is likely a numerical instability "
-          "of " +
-          what +
-          "; try beam.implementation = \"galerkin-newmark\" or \"generalized-alpha\" with "
+          Sci(b.load_work) + "; E(0) = " + Sci(*e0_) + " J). Less an allowance of " +
+          Sci(allowance) + " J for the energy of the contacts at rest, that is " + Sci(ratio) +
+          " x the largest kinetic energy so far (" + Sci(scale) +
+          " J, floor included); the guard fires above " + Sci(kTolerance) +
+          ". Beam, disks and contacts are passive, so this is a numerical instability, likely "
+          "of beam.implementation = \"" +
+          implementation + "\" with coupling.scheme = \"" + scheme +
+          "\"; try beam.implementation = \"galerkin-newmark\" or \"generalized-alpha\" with "
           "coupling.scheme = \"serial-compliant\" (stiff contacts), or a smaller coupling.window "
           "(coupling.energy_guard = false turns this check off)");
   }
   bool active() const { return e0_.has_value(); }
+  /// Largest (E(t) - E(0) - allowance) / (K_max + floor) so far, and when.
   double worst() const { return worst_; }
   double worst_time() const { return worst_t_; }
 
  private:
   std::optional<double> e0_;
-  double floor_ = 0, ke_max_ = 0, worst_ = -1e300, worst_t_ = 0;
-  long trace_ = 0;
+  double weight_ = 0, floor_ = 0, ke_max_ = 0, overlap_max_ = 0, worst_ = -1e300, worst_t_ = 0;
 };
 
 class DemNode {
@@ -151,14 +156,9 @@ class DemNode {
           if (c.action == step_cmd_t::ACTION_STOP) {
             if (energy_.active())
               Log(kNode, "energy guard: largest gain " + Sci(energy_.worst()) +
-                             " of the kinetic-energy scale (at t = " +
-                             std::to_string(energy_.worst_time()) + " s; fires at " +
+                             " of the largest kinetic energy (at t = " +
+                             std::to_string(energy_.worst_time()) + " s; it fires above " +
                              Sci(EnergyGuard::kTolerance) + ")");
-            if (std::getenv("GLEB_ENERGY_NOFIRE"))
-              std::fprintf(stderr, "EFINAL %s %s %s %s %.4e at %.6f steps %lld\n", s_.name.c_str(),
-                           s_.beam.implementation.c_str(), s_.scheme.c_str(), s_.path.c_str(),
-                           energy_.worst(), energy_.worst_time(),
-                           static_cast<long long>(done_step_));
             Status(node_status_t::DONE, done_step_, "stopped by the coordinator");
             return c.ok ? 0 : 1;
           }
@@ -381,9 +381,7 @@ class DemNode {
     const beam_state_t& b = it->second;
     if (s_.energy_guard && std::isfinite(b.kinetic_energy) && std::isfinite(b.potential_energy) &&
         std::isfinite(b.load_work))
-      energy_.Check(s_.time(s), b, *dem_, s_.gravity,
-                    "beam.implementation = \"" + implementation_ + "\" with coupling.scheme = \"" +
-                        s_.scheme + "\"");
+      energy_.Check(s_.time(s), b, *dem_, s_.gravity, max_overlap_, implementation_, s_.scheme);
     WindowResult r = dem_->Window(s_.time(s), bw);
     contacts_ = r.beam_contacts;
     window_react_ = r.reactions;

@@ -330,8 +330,7 @@ class FemNode {
     integ_->Step(model_.ToFree(External(s_.time(s + 1)) + fc));
     // Work of the applied loads over the window (trapezoidal: exact for the average-acceleration
     // rule's energy balance, second order otherwise).
-    load_work_ +=
-        0.5 * (Applied(s_.time(s)) + Applied(s_.time(s + 1))).dot(integ_->u() - u_before);
+    load_work_ += 0.5 * (Applied(s_.time(s)) + Applied(s_.time(s + 1))).dot(integ_->u() - u_before);
     done_step_ = s;
     want_.reset();
     loads_in_.erase(loads_in_.begin(), loads_in_.upper_bound(need));

@@ -828,6 +828,69 @@ TEST_P(FemConformance, MidspanHistoryMatchesTheModalReference) {
   EXPECT_LT(rel, Tolerance(impl()));
 }
 
+/// beam_state_t's energies (docs/protocol.md) against what the harness knows: the scene's load
+/// work recomputed from the published displacements, and the energy balance of the beam alone,
+/// E(t) - E(0) - W_loads(t) - W_contact(t) <= 0 (no damping in this scene; the numerical damping
+/// of galerkin-newmark and generalized-alpha only lowers it), with W_contact the trapezoidal
+/// work of the replayed contact loads (CONTACT_LOAD s at t_{s+1}, -1 at t = 0). For the
+/// average-acceleration schemes (newmark-average, modal) that balance is an exact identity of
+/// the scheme: measured |D| < 1e-8 of the largest kinetic energy, i.e. round-off. Galerkin-Newmark
+/// dissipates (D down to -0.14 of it); generalized-alpha's physical energy may rise slightly
+/// (measured D <= 7e-5 of it); central difference conserves a modified energy (measured D in
+/// [-4e-5, 0]). Bound: D <= 1 % of the largest kinetic energy (> 100x the largest measured);
+/// the same trapezoidal load work to 1e-9 relative (measured: equal).
+TEST_P(FemConformance, PublishedEnergyFollowsTheWorkOfTheLoads) {
+  const Scene s = NewScene("confenergy");
+  const LoadRecord& lr = rec();
+  const Replay a = FullReplay(s, lr);
+  const int mid = MidspanNode(a.model);
+  for (const auto& l : s.beam.loads) ASSERT_TRUE(l.type == "point" && l.x == 0.5 * s.beam.length);
+  std::vector<beam_state_t> b;
+  for (const auto& m : a.states) b.push_back(DecodeOrDie<beam_state_t>(m));
+  if (std::isnan(b[0].kinetic_energy)) {
+    for (const auto& x : b)
+      ASSERT_TRUE(std::isnan(x.kinetic_energy) && std::isnan(x.potential_energy) &&
+                  std::isnan(x.load_work))
+          << "energies must be all NaN (not computed) or all finite";
+    GTEST_SKIP() << "the node does not publish energies (NaN): the DEM's energy guard is off";
+  }
+  auto applied = [&](double t) {
+    double f = 0;
+    for (const auto& l : s.beam.loads) f += SceneLoad(l, t);
+    return f;
+  };
+  double w_load = 0, w_contact = 0, ke_max = 0, d_max = -1e300, d_min = 1e300, work_err = 0,
+         work_max = 0;
+  const double e0 = b[0].kinetic_energy + b[0].potential_energy;
+  ASSERT_EQ(b[0].load_work, 0.0);
+  for (int64_t k = 0; k < s.num_steps; ++k) {
+    const beam_state_t &x0 = b[static_cast<size_t>(k)], &x1 = b[static_cast<size_t>(k + 1)];
+    const contact_load_t &c0 = lr.loads.at(k - 1), &c1 = lr.loads.at(k);
+    for (int i = 0; i < x0.num_nodes; ++i)
+      w_contact += 0.5 * (c0.force[i] + c1.force[i]) * (x1.w[i] - x0.w[i]) +
+                   0.5 * (c0.moment[i] + c1.moment[i]) * (x1.theta[i] - x0.theta[i]);
+    w_load += 0.5 * (applied(s.time(k)) + applied(s.time(k + 1))) * (x1.w[mid] - x0.w[mid]);
+    ASSERT_TRUE(std::isfinite(x1.kinetic_energy) && std::isfinite(x1.potential_energy) &&
+                std::isfinite(x1.load_work))
+        << "BEAM_STATE " << k + 1;
+    EXPECT_GE(x1.kinetic_energy, 0.0) << "BEAM_STATE " << k + 1;
+    work_err = std::max(work_err, std::fabs(x1.load_work - w_load));
+    work_max = std::max(work_max, std::fabs(w_load));
+    ke_max = std::max(ke_max, x1.kinetic_energy);
+    const double d = x1.kinetic_energy + x1.potential_energy - e0 - x1.load_work - w_contact;
+    d_max = std::max(d_max, d);
+    d_min = std::min(d_min, d);
+  }
+  std::printf(
+      "[%s] energy over %lld steps: largest kinetic %.4e J; E - E0 - W in [%.3e, %.3e] J = "
+      "[%.2e, %.2e] of it; load work %.4e J, recomputed to %.1e J\n",
+      impl().c_str(), static_cast<long long>(s.num_steps), ke_max, d_min, d_max, d_min / ke_max,
+      d_max / ke_max, work_max, work_err);
+  ASSERT_GT(ke_max, 0.0);
+  EXPECT_LE(work_err, 1e-9 * work_max);
+  EXPECT_LE(d_max, 0.01 * ke_max);
+}
+
 INSTANTIATE_TEST_SUITE_P(BuiltIn, FemConformance,
                          ::testing::Values("galerkin-newmark", "newmark-average",
                                            "generalized-alpha", "modal", "central-difference"),

@@ -478,6 +478,13 @@ std::string CheckStateShape(const beam_state_t& b, const std::string& run_id, in
         e << "non-finite value; ";
         break;
       }
+  // Energies: all three finite (kinetic >= 0), or all NaN (not computed: no energy guard).
+  const bool none =
+      std::isnan(b.kinetic_energy) && std::isnan(b.potential_energy) && std::isnan(b.load_work);
+  if (!none && !(std::isfinite(b.kinetic_energy) && std::isfinite(b.potential_energy) &&
+                 std::isfinite(b.load_work) && b.kinetic_energy >= 0))
+    e << "energies " << b.kinetic_energy << ", " << b.potential_energy << ", " << b.load_work
+      << " (all finite, kinetic >= 0, or all NaN); ";
   return e.str();
 }
 

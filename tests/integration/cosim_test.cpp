@@ -85,8 +85,9 @@ std::map<std::string, std::vector<double>> Datasets(const std::string& path) {
                         "/dem/y",           "/dem/phi",     "/dem/vx",
                         "/dem/vy",          "/dem/omega",   "/dem/num_beam_contacts",
                         "/dem/max_overlap", "/events/time", "/events/kind",
-                        "/events/disk",     "/gaps/step",   "/beam/kinetic_energy",
-                        "/beam/potential_energy", "/beam/load_work"})
+                        "/events/disk",     "/gaps/step"})
+    if (h5::Exists(f.id(), d)) out[d] = h5::Read(f.id(), d);
+  for (const char* d : {"/beam/kinetic_energy", "/beam/potential_energy", "/beam/load_work"})
     if (h5::Exists(f.id(), d)) out[d] = h5::Read(f.id(), d);
   return out;
 }

@@ -80,10 +80,42 @@ TEST(Implementations, AverageAccelerationRingsOnTheStiffContactAndTheRunStopsCle
   // The trapezoidal rule is not L-stable: the overdamped beam-node/contact mode (~1e6 rad/s)
   // maps to a ringing at the Nyquist frequency that the explicit disk feeds; the run must
   // stop with a blow-up error, not produce numbers (docs/coupling.md).
+  // The slow energy growth passes no other blow-up guard (the disk ends up 0.1 m high): the
+  // coupled-energy guard stops it (docs/coupling.md, "Energy guard").
   const std::string sc =
       Scene("validation_balanced", "stiff_na",
             {{"implementation = \"galerkin-newmark\"", "implementation = \"newmark-average\""}});
-  EXPECT_NE(RunScene(sc), 0);
+  testing::internal::CaptureStderr();
+  const int rc = RunScene(sc);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(rc, 0);
+  EXPECT_NE(err.find("energy guard: the coupled system gained"), std::string::npos) << err;
+  EXPECT_NE(err.find("newmark-average"), std::string::npos) << err;
+  const size_t p = err.find("energy guard:");
+  if (p != std::string::npos) std::printf("%s\n", err.substr(p, err.find('\n', p) - p).c_str());
+}
+
+TEST(Implementations, ModalOnTheStiffContactIsStoppedByTheEnergyGuard) {
+  // Ten modes have no local flexibility under the stiff point contact: the disk is kicked off
+  // and bounces with growing energy (docs/coupling.md). No state guard fires; the energy does.
+  const std::string sc =
+      Scene("validation_balanced", "stiff_modal",
+            {{"implementation = \"galerkin-newmark\"", "implementation = \"modal\""}});
+  testing::internal::CaptureStderr();
+  const int rc = RunScene(sc);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(rc, 0);
+  EXPECT_NE(err.find("energy guard: the coupled system gained"), std::string::npos) << err;
+  EXPECT_NE(err.find("\"modal\""), std::string::npos) << err;
+  const size_t p = err.find("energy guard:");
+  if (p != std::string::npos) std::printf("%s\n", err.substr(p, err.find('\n', p) - p).c_str());
+  // coupling.energy_guard = false turns the check off: the same run goes on (20 ms).
+  const std::string off =
+      Scene("validation_balanced", "stiff_modal_off",
+            {{"implementation = \"galerkin-newmark\"", "implementation = \"modal\""},
+             {"max_tries = 8", "max_tries = 8\nenergy_guard = false"},
+             {"duration = 1.0", "duration = 0.02"}});
+  EXPECT_EQ(RunScene(off), 0);
 }
 
 TEST(Implementations, CentralDifferenceRunsWithExplicitCouplingBelowItsCriticalStep) {

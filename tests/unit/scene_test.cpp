@@ -89,6 +89,15 @@ TEST(Scene, WindowMustBeWholeNumberOfDemSteps) {
   EXPECT_NE(ErrorOf(t).find("serial-compliant"), std::string::npos);
 }
 
+TEST(Scene, EnergyGuardIsOnByDefaultAndABoolean) {
+  EXPECT_TRUE(ParseScene(kBase, "x").energy_guard);
+  const std::string off = Replace(kBase, "max_tries = 8", "max_tries = 8\nenergy_guard = false");
+  EXPECT_FALSE(ParseScene(off, "x").energy_guard);
+  const std::string e = ErrorOf(Replace(kBase, "max_tries = 8", "max_tries = 8\nenergy_guard = 0"));
+  EXPECT_NE(e.find("coupling.energy_guard"), std::string::npos) << e;
+  EXPECT_NE(e.find("true or false"), std::string::npos) << e;
+}
+
 TEST(Scene, BadEnumListsAllowedValues) {
   const std::string e = ErrorOf(Replace(kBase, "integrator = \"gear5\"", "integrator = \"rk4\""));
   EXPECT_NE(e.find("\"rk4\" is not valid"), std::string::npos) << e;
