@@ -21,13 +21,6 @@ using namespace gleb;
 
 namespace {
 
-std::string Read(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 std::string Set(std::string s, const std::string& key_line_prefix, const std::string& repl) {
   const size_t p = s.find(key_line_prefix);
   const size_t e = s.find('\n', p);
@@ -110,7 +103,7 @@ int main(int argc, char** argv) {
   std::vector<Case> cases;
   for (int n : {2385, 159}) {
     if (only_disks && n != only_disks) continue;
-    std::string t = Read(src + "/scenes/layer_" + std::to_string(n) + ".toml");
+    std::string t = ReadTextFile(src + "/scenes/layer_" + std::to_string(n) + ".toml");
     t = Set(t, "integrator =", "integrator = \"" + integ + "\"");
     for (int roll = 1; roll >= 0; --roll) {
       if (only_roll >= 0 && roll != only_roll) continue;

@@ -18,10 +18,7 @@ using namespace gleb;
 namespace {
 
 std::string Variant(const std::string& name, const std::string& impl, bool explicit_cd) {
-  std::ifstream in(std::string(GLEB_SOURCE_DIR) + "/scenes/" + name + ".toml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string t = ss.str();
+  std::string t = ReadTextFile(std::string(GLEB_SOURCE_DIR) + "/scenes/" + name + ".toml");
   auto rep = [&](const std::string& a, const std::string& b) {
     const size_t p = t.find(a);
     if (p != std::string::npos) t.replace(p, a.size(), b);

@@ -2,6 +2,8 @@
 
 #include <cstdio>
 #include <gleb/node_status_t.hpp>
+#include <gleb/run_header_t.hpp>
+#include <stdexcept>
 
 namespace gleb {
 
@@ -10,6 +12,22 @@ void DropCounter::Drop(const std::string& channel, const std::string& reason) {
   if (count_ <= 5 || count_ % 1000 == 0)
     Log(node_, "dropped a message on " + channel + ": " + reason + " (" + std::to_string(count_) +
                    " dropped so far)");
+}
+
+bool AcceptHeader(const BusMessage& m, const Scene& s, DropCounter* drops) {
+  run_header_t h;
+  if (!Decode(m, &h)) {
+    drops->Drop(m.channel, "malformed");
+    return false;
+  }
+  if (h.run_id != s.run_id) {
+    drops->Drop(m.channel, "run id '" + h.run_id + "'");
+    return false;
+  }
+  if (h.scene_hash != s.hash)
+    throw std::runtime_error("the coordinator runs scene " + h.scene_hash + " (" + h.scene_path +
+                             "), this node loaded " + s.hash);
+  return true;
 }
 
 void PublishStatus(Bus* bus, const Scene& s, const char* node, int8_t state, int64_t step,

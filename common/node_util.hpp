@@ -33,6 +33,10 @@ class DropCounter {
   int64_t count_ = 0;
 };
 
+/// Checks a HEADER message: false (dropped and counted) if it is malformed or of another run;
+/// throws if the coordinator runs another scene than this node loaded.
+bool AcceptHeader(const BusMessage& m, const Scene& s, DropCounter* drops);
+
 /// Publishes a node_status_t of this run on its STATUS channel.
 void PublishStatus(Bus* bus, const Scene& s, const char* node, int8_t state, int64_t step,
                    const std::string& text, int64_t dropped);

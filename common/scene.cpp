@@ -453,12 +453,16 @@ bool Scene::IsSnapshotStep(int64_t k) const {
   return false;
 }
 
-Scene LoadScene(const std::string& path) {
+std::string ReadTextFile(const std::string& path, const std::string& what) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw SceneError(path + ": cannot open scene file");
+  if (!f) throw SceneError(path + ": cannot open " + what);
   std::stringstream ss;
   ss << f.rdbuf();
-  return ParseScene(ss.str(), path);
+  return ss.str();
+}
+
+Scene LoadScene(const std::string& path) {
+  return ParseScene(ReadTextFile(path, "scene file"), path);
 }
 
 }  // namespace gleb

@@ -124,6 +124,8 @@ struct Scene {
 
 /// Reads and validates a scene file; throws SceneError.
 Scene LoadScene(const std::string& path);
+/// The whole text of a file; throws SceneError "<path>: cannot open <what>" if it cannot.
+std::string ReadTextFile(const std::string& path, const std::string& what = "file");
 /// Parses scene text (path is used in messages); throws SceneError.
 Scene ParseScene(const std::string& text, const std::string& path);
 /// Disks of a generated layer (deterministic; seeded for random packings).

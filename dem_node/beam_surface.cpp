@@ -8,12 +8,35 @@
 
 namespace gleb::dem {
 
-void Hermite(double s, double l, double N[4], double dN[4], double ddN[4]) {
+namespace {
+/// The Hermite shape functions alone (Hermite() adds the derivatives).
+inline void HermiteN(double s, double l, double N[4]) {
   const double x = s / l, x2 = x * x, x3 = x2 * x;
   N[0] = 1 - 3 * x2 + 2 * x3;
   N[1] = l * (x - 2 * x2 + x3);
   N[2] = 3 * x2 - 2 * x3;
   N[3] = l * (-x2 + x3);
+}
+
+/// One Newton step on d/ds |p - c(s)|^2 / 2 = -(px - X) - (py - w) w' = 0 for the cubic
+/// w = c0 + c1 s + c2 s^2 + c3 s^3 of the element [xa, xa + l], clamped to it; s unchanged
+/// where the distance is not convex (then the search stops there). Branch-free.
+inline double NewtonStep(double c0, double c1, double c2, double c3, double xa, double l, double px,
+                         double py, double s) {
+  const double w = c0 + s * (c1 + s * (c2 + s * c3));
+  const double dw = c1 + s * (2 * c2 + s * 3 * c3);
+  const double ddw = 2 * c2 + s * 6 * c3;
+  const double gs = -(px - xa - s) - (py - w) * dw;
+  const double hs = 1 + dw * dw - (py - w) * ddw;
+  const double t = s - gs / (hs > 0 ? hs : 1.0);
+  const double sn = t < 0 ? 0.0 : t > l ? l : t;
+  return hs > 0 ? sn : s;
+}
+}  // namespace
+
+void Hermite(double s, double l, double N[4], double dN[4], double ddN[4]) {
+  HermiteN(s, l, N);
+  const double x = s / l, x2 = x * x;
   dN[0] = (-6 * x + 6 * x2) / l;
   dN[1] = 1 - 4 * x + 3 * x2;
   dN[2] = (6 * x - 6 * x2) / l;
@@ -144,19 +167,12 @@ inline __attribute__((always_inline)) void BatchNewton(const BatchArgs& a, int m
     e = ((e + 1 < ne) & (gx[e + 1] <= p)) ? e + 1 : e;
     const double xa = gx[e], l = gx[e + 1] - xa;
     const double c0 = cc[8 * e], c1 = cc[8 * e + 1], c2 = cc[8 * e + 2], c3 = cc[8 * e + 3];
-    auto clampl = [l](double v) { return v < 0 ? 0.0 : v > l ? l : v; };
-    auto newton = [&](double s) {
-      const double w = c0 + s * (c1 + s * (c2 + s * c3));
-      const double dw = c1 + s * (2 * c2 + s * 3 * c3);
-      const double ddw = 2 * c2 + s * 6 * c3;
-      const double gs = -(p - xa - s) - (q - w) * dw;
-      const double hs = 1 + dw * dw - (q - w) * ddw;
-      const double sn = clampl(s - gs / (hs > 0 ? hs : 1.0));
-      return hs > 0 ? sn : s;
-    };
     // Written out, not a loop. Two iterations are not enough on a strongly bent beam
     // (tests/unit/contact_test.cpp: BatchedClosestPointAgreesWithTheFullSearch fails with two).
-    const double s = newton(newton(newton(clampl(p - xa))));
+    const double s0 = std::clamp(p - xa, 0.0, l);
+    const double s = NewtonStep(
+        c0, c1, c2, c3, xa, l, p, q,
+        NewtonStep(c0, c1, c2, c3, xa, l, p, q, NewtonStep(c0, c1, c2, c3, xa, l, p, q, s0)));
     const double w = c0 + s * (c1 + s * (c2 + s * c3));
     const double dx = p - (xa + s), dy = q - w, d2 = dx * dx + dy * dy;
     // A neighbour element in reach whose bound beats d2 might hold a closer point; a centre
@@ -222,25 +238,7 @@ int BeamSurface::ClosestBatch(const int* idx, int m, const double* px, const dou
       fallback[nf++] = k;
       continue;
     }
-    const int i = idx[k], e = a.e[k];
-    const double s = a.s[k], d2 = a.d2[k], dx = a.dx[k], dy = a.dy[k];
-    const double xa = g.x[e], l = g.x[e + 1] - xa;
-    SurfacePoint& o = out[i];
-    const double d = std::sqrt(d2);
-    o.element = e;
-    o.s = s;
-    const double x = s / l, x2 = x * x, x3 = x2 * x;
-    o.N[0] = 1 - 3 * x2 + 2 * x3;
-    o.N[1] = l * (x - 2 * x2 + x3);
-    o.N[2] = 3 * x2 - 2 * x3;
-    o.N[3] = l * (-x2 + x3);
-    o.cx = xa + s;
-    o.cy = a.w[k];
-    o.dist = d;
-    o.nx = d > 0 ? dx / d : 0.0;
-    o.ny = d > 0 ? dy / d : 1.0;
-    const double* v = &c_[8 * e + 4];
-    o.w_dot = v[0] + s * (v[1] + s * (v[2] + s * v[3]));
+    Fill(a.e[k], a.s[k], a.d2[k], a.dx[k], a.dy[k], a.w[k], &out[idx[k]]);
   }
   return nf;
 }
@@ -272,17 +270,11 @@ bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out)
     if (best_e >= 0 && gap * gap + up * up >= best_d2) continue;
     const double* c = &c_[8 * e];
     double s = std::clamp(px - xa, 0.0, l);
-    // Newton on d/ds |p - c(s)|^2 / 2 = -(px - X) - (py - w) w' = 0, clamped to the element.
     for (int k = 0; k < 20; ++k) {
-      const double w = c[0] + s * (c[1] + s * (c[2] + s * c[3]));
-      const double dw = c[1] + s * (2 * c[2] + s * 3 * c[3]);
-      const double ddw = 2 * c[2] + s * 6 * c[3];
-      const double gs = -(px - xa - s) - (py - w) * dw;
-      const double hs = 1 + dw * dw - (py - w) * ddw;
-      if (hs <= 0) break;
-      const double sn = std::clamp(s - gs / hs, 0.0, l);
-      // Quadratic convergence: after a step below 1e-8 l the next one would be below
-      // 1e-16 l^2 / (radius of curvature), far under the rounding of the position.
+      const double sn = NewtonStep(c[0], c[1], c[2], c[3], xa, l, px, py, s);
+      // (sn == s where the distance is not convex: the search stops.) Quadratic convergence: after
+      // a step below 1e-8 l the next one would be below 1e-16 l^2 / (radius of curvature), far
+      // under the rounding of the position.
       const bool done = std::fabs(sn - s) < 1e-8 * l;
       s = sn;
       if (done) break;
@@ -295,30 +287,23 @@ bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out)
     }
   }
   if (best_e < 0) return false;
-  const double best = std::sqrt(best_d2);
-  const double xa = g.x[best_e], l = g.x[best_e + 1] - xa;
-  out->element = best_e;
-  out->s = best_s;
-  {  // Hermite shape functions (as Hermite(), without the derivatives)
-    const double x = best_s / l, x2 = x * x, x3 = x2 * x;
-    out->N[0] = 1 - 3 * x2 + 2 * x3;
-    out->N[1] = l * (x - 2 * x2 + x3);
-    out->N[2] = 3 * x2 - 2 * x3;
-    out->N[3] = l * (-x2 + x3);
-  }
-  out->cx = xa + best_s;
-  out->cy = best_w;
-  out->dist = best;
-  if (best > 0) {
-    out->nx = best_dx / best;
-    out->ny = best_dy / best;
-  } else {
-    out->nx = 0;
-    out->ny = 1;
-  }
-  const double* c = &c_[8 * best_e + 4];
-  out->w_dot = c[0] + best_s * (c[1] + best_s * (c[2] + best_s * c[3]));
+  Fill(best_e, best_s, best_d2, best_dx, best_dy, best_w, out);
   return true;
+}
+
+void BeamSurface::Fill(int e, double s, double d2, double dx, double dy, double w,
+                       SurfacePoint* out) const {
+  const double xa = g_->x[e], l = g_->x[e + 1] - xa, d = std::sqrt(d2);
+  out->element = e;
+  out->s = s;
+  HermiteN(s, l, out->N);
+  out->cx = xa + s;
+  out->cy = w;
+  out->dist = d;
+  out->nx = d > 0 ? dx / d : 0.0;
+  out->ny = d > 0 ? dy / d : 1.0;
+  const double* v = &c_[8 * e + 4];
+  out->w_dot = v[0] + s * (v[1] + s * (v[2] + s * v[3]));
 }
 
 void BeamSurface::Reserve(int n) {

@@ -55,10 +55,15 @@ class BeamSurface {
   int ClosestBatch(const int* idx, int m, const double* px, const double* py, const double* r,
                    double r_add, SurfacePoint* out, int* fallback);
   void Reserve(int n);
+
   /// An upper bound of the centreline (m): no disk centre above it + reach can touch the beam.
-  double top_node() const { return top_; }
+  double top() const { return top_; }
 
  private:
+  /// Fills a SurfacePoint for the point s of element e at squared distance d2 = dx^2 + dy^2
+  /// from the centre, centreline height w there.
+  void Fill(int e, double s, double d2, double dx, double dy, double w, SurfacePoint* out) const;
+
   const BeamGeometry* g_ = nullptr;
   std::vector<double> c_;     ///< per element: 4 coefficients of w, 4 of w_dot
   std::vector<double> wmax_;  ///< per element: an upper bound of w over it

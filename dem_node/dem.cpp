@@ -205,6 +205,10 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
   in_contact_.assign(n_, 0);
   beam_touch_.assign(n_, 0);
   beam_cf_.assign(n_, {0, 0, 0, 0, 0, 1});
+  cand_.resize(n_);  // disk-beam search: per-disk slots and scratch
+  bc_idx_.resize(n_);
+  bc_fb_.resize(n_);
+  surf_.Reserve(n_);
   for (int i = 0; i < n_; ++i) {
     const auto& s = d.disks[i];
     q_[0][0][i] = s.x;
@@ -347,21 +351,21 @@ Eigen::VectorXd DemSystem::CurrentLoad(const BeamKinematics& beam) {
 
 void DemSystem::ComputeForces(double t, const BeamKinematics* beam, bool compliant,
                               Eigen::VectorXd* load, int* contacts, double* max_overlap) {
+  BeginForces(beam, load, contacts, max_overlap);
+  if (PairRange(0, nl_.num_pairs())) ReportPairBlowUp(t);
+  Gather(0, n_);
+  if (beam) BeamCandidates(0, n_);
+  Boundaries(t, beam != nullptr, compliant, load, contacts, max_overlap);
+  Finish(0, n_);
+}
+
+void DemSystem::BeginForces(const BeamKinematics* beam, Eigen::VectorXd* load, int* contacts,
+                            double* max_overlap) {
   load->setZero(2 * beam_.num_nodes());
   *contacts = 0;
   *max_overlap = 0;
-  if (PairRange(0, nl_.num_pairs())) ReportPairBlowUp(t);
-  Gather(0, n_);
-  if (beam) {
-    surf_.Prepare(beam_, *beam);
-    cand_.resize(n_);
-    bc_idx_.resize(n_);
-    bc_fb_.resize(n_);
-    surf_.Reserve(n_);
-    BeamCandidates(0, n_);
-  }
-  Boundaries(t, beam != nullptr, compliant, load, contacts, max_overlap);
-  Finish(0, n_);
+  if (!beam) return;
+  surf_.Prepare(beam_, *beam);  // the beam of this step, for every disk's search
 }
 
 int DemSystem::PairRange(int kb, int ke) {
@@ -469,7 +473,7 @@ void DemSystem::Finish(int b, int e) {
 void DemSystem::BeamCandidates(int b, int e) {
   // Each disk's own slot: the closest point of the beam for disks that can reach it. The
   // block's candidates are listed in its own slice of bc_idx_ and searched in one batch.
-  const double top = surf_.top_node() + beam_.half_thickness;
+  const double top = surf_.top() + beam_.half_thickness;
   const double* x = q_[0][0].data();
   const double* y = q_[1][0].data();
   int* idx = bc_idx_.data() + b;
@@ -746,16 +750,7 @@ void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen
     // pairs); the serial parts (neighbour-list rebuild, walls, disk–beam assembly) run in
     // `single`. Each phase writes only its own block, so the numbers do not depend on the
     // thread count. Exceptions are carried out of the region and rethrown.
-    load->setZero(2 * beam_.num_nodes());
-    *contacts = 0;
-    *max_overlap = 0;
-    if (beam) {
-      surf_.Prepare(beam_, *beam);
-      cand_.resize(n_);
-      bc_idx_.resize(n_);
-      bc_fb_.resize(n_);
-      surf_.Reserve(n_);
-    }
+    BeginForces(beam, load, contacts, max_overlap);
     std::exception_ptr err;
     int bad = 0;
     moved_.assign(th, 0.0);  // per thread, for the neighbour-list check

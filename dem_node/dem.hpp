@@ -118,6 +118,9 @@ class DemSystem {
   // The phases of a step over disks [b, e) or pairs [kb, ke): one thread runs them in order,
   // or each thread of one parallel region runs its block, with barriers between (Step).
   void Predict(int b, int e);
+  /// Zeroes the outputs and prepares the beam surface of this step (one thread).
+  void BeginForces(const BeamKinematics* beam, Eigen::VectorXd* load, int* contacts,
+                   double* max_overlap);
   int PairRange(int kb, int ke);  ///< nonzero: some pair overlaps beyond its limit
   void Gather(int b, int e);
   void BeamCandidates(int b, int e);  ///< needs surf_ prepared and cand_ sized

@@ -9,7 +9,6 @@
 #include <gleb/contact_snapshot_t.hpp>
 #include <gleb/dem_state_t.hpp>
 #include <gleb/node_status_t.hpp>
-#include <gleb/run_header_t.hpp>
 #include <gleb/step_cmd_t.hpp>
 #include <map>
 #include <memory>
@@ -185,18 +184,7 @@ class DemNode {
 
   /// True for a header of this run (it counts as a heartbeat).
   bool OnHeader(const BusMessage& m) {
-    run_header_t h;
-    if (!Decode(m, &h)) {
-      drops_.Drop(m.channel, "malformed");
-      return false;
-    }
-    if (h.run_id != s_.run_id) {
-      drops_.Drop(m.channel, "run id '" + h.run_id + "'");
-      return false;
-    }
-    if (h.scene_hash != s_.hash)
-      throw std::runtime_error("the coordinator runs scene " + h.scene_hash + " (" + h.scene_path +
-                               "), this node loaded " + s_.hash);
+    if (!AcceptHeader(m, s_, &drops_)) return false;
     if (started_) return true;
     // Until the run starts, every header re-sends what the others need from this node.
     if (dem_) PublishInitial();

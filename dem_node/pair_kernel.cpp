@@ -65,13 +65,9 @@ int DemIsa() {
   return best;
 }
 
-namespace {
-int Isa() { return DemIsa(); }
-}  // namespace
-
 const char* PairRangeIsa() {
   static const char* names[3] = {"generic", "avx2", "avx512"};
-  return names[Isa()];
+  return names[DemIsa()];
 }
 
 PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll) {
@@ -85,7 +81,7 @@ PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangen
        {{l_l_0_generic, l_l_0_avx2, l_l_0_avx512}, {l_l_1_generic, l_l_1_avx2, l_l_1_avx512}}}};
   const int nm = normal == "linear" ? 1 : 0;
   const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
-  return table[nm][tm][roll ? 1 : 0][Isa()];
+  return table[nm][tm][roll ? 1 : 0][DemIsa()];
 }
 
 LawRangeFn SelectLawRange(const std::string& normal, const std::string& tangential) {
@@ -97,7 +93,7 @@ LawRangeFn SelectLawRange(const std::string& normal, const std::string& tangenti
                                              {law_l_l_generic, law_l_l_avx2, law_l_l_avx512}}};
   const int nm = normal == "linear" ? 1 : 0;
   const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
-  return table[nm][tm][Isa()];
+  return table[nm][tm][DemIsa()];
 }
 
 }  // namespace gleb::dem

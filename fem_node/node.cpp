@@ -5,7 +5,6 @@
 #include <gleb/beam_state_t.hpp>
 #include <gleb/contact_load_t.hpp>
 #include <gleb/node_status_t.hpp>
-#include <gleb/run_header_t.hpp>
 #include <gleb/step_cmd_t.hpp>
 #include <map>
 #include <optional>
@@ -166,6 +165,7 @@ class FemNode {
 
   void InitIntegrator(const Eigen::VectorXd& contact0) {
     initial_load_ = contact0;
+    applied_prev_ = Applied(0.0);
     const Eigen::VectorXd f0 = External(0.0) + contact0;
     integ_->Init(model_.M(), model_.C(), model_.K(), s_.window, model_.ToFree(u0_),
                  Eigen::VectorXd::Zero(model_.num_free_dof()), model_.ToFree(f0));
@@ -240,18 +240,7 @@ class FemNode {
 
   /// True for a header of this run (it counts as a heartbeat).
   bool OnHeader(const BusMessage& m) {
-    run_header_t h;
-    if (!Decode(m, &h)) {
-      drops_.Drop(m.channel, "malformed");
-      return false;
-    }
-    if (h.run_id != s_.run_id) {
-      drops_.Drop(m.channel, "run id '" + h.run_id + "'");
-      return false;
-    }
-    if (h.scene_hash != s_.hash)
-      throw std::runtime_error("the coordinator runs scene " + h.scene_hash + " (" + h.scene_path +
-                               "), this node loaded " + s_.hash);
+    if (!AcceptHeader(m, s_, &drops_)) return false;
     if (started_) return true;
     PublishInitial();
     if (initialised_) Status(node_status_t::READY, -1, "");
@@ -327,10 +316,13 @@ class FemNode {
       fc = it->second;
     }
     const Eigen::VectorXd u_before = integ_->u();
-    integ_->Step(model_.ToFree(External(s_.time(s + 1)) + fc));
+    const Eigen::VectorXd loads = model_.LoadVector(loads_, s_.time(s + 1));
+    integ_->Step(model_.ToFree(gravity_ + loads + fc));  // External(t_s+1) + fc
     // Work of the applied loads over the window (trapezoidal: exact for the average-acceleration
-    // rule's energy balance, second order otherwise).
-    load_work_ += 0.5 * (Applied(s_.time(s)) + Applied(s_.time(s + 1))).dot(integ_->u() - u_before);
+    // rule's energy balance, second order otherwise); the window's start load is the last end's.
+    const Eigen::VectorXd applied = model_.ToFree(loads);
+    load_work_ += 0.5 * (applied_prev_ + applied).dot(integ_->u() - u_before);
+    applied_prev_ = applied;
     done_step_ = s;
     want_.reset();
     loads_in_.erase(loads_in_.begin(), loads_in_.upper_bound(need));
@@ -345,7 +337,8 @@ class FemNode {
   std::vector<Load> loads_;
   std::unique_ptr<TimeIntegrator> integ_;
   Eigen::VectorXd gravity_, gravity_free_, u0_, initial_load_;
-  double load_work_ = 0;  ///< J, work of the scene's beam loads since t = 0
+  double load_work_ = 0;          ///< J, work of the scene's beam loads since t = 0
+  Eigen::VectorXd applied_prev_;  ///< Applied() at the end of the last step
   bool compliant_ = false, parallel_ = false, initialised_ = false, started_ = false;
   beam_model_t bm_;
   std::shared_ptr<Inbox> inbox_;

@@ -29,14 +29,6 @@ namespace {
 
 const char* kUdpUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608";
 
-std::string ReadFile(const std::string& p) {
-  std::ifstream f(p);
-  if (!f) throw std::runtime_error("cannot read " + p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 std::string Replace(std::string s, const std::string& a, const std::string& b) {
   const size_t p = s.find(a);
   if (p == std::string::npos) throw std::runtime_error("no '" + a + "' in the scene");
@@ -69,7 +61,7 @@ Config ConfigFor(const std::string& implementation) {
 }
 
 std::string SceneText(const SceneOptions& o) {
-  std::string t = ReadFile(std::string(GLEB_SOURCE_DIR) + "/scenes/validation_soft.toml");
+  std::string t = ReadTextFile(std::string(GLEB_SOURCE_DIR) + "/scenes/validation_soft.toml");
   t = Replace(t, "name = \"validation_soft\"", "name = \"" + o.tag + "\"");
   t = Replace(t, "implementation = \"galerkin-newmark\"",
               "implementation = \"" + o.implementation + "\"");

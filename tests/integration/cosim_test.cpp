@@ -27,13 +27,6 @@ namespace {
 namespace fs = std::filesystem;
 const std::string kSrc = GLEB_SOURCE_DIR, kBuild = GLEB_BUILD_DIR;
 
-std::string ReadFile(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 std::string Replace(std::string s, const std::string& a, const std::string& b) {
   const size_t p = s.find(a);
   if (p == std::string::npos) throw std::runtime_error("no '" + a + "' in scene");
@@ -45,7 +38,7 @@ std::string SceneCopy(const std::string& name, const std::string& tag,
                       const std::vector<std::pair<std::string, std::string>>& edits = {}) {
   const fs::path dir = fs::temp_directory_path() / ("gleb_test_" + std::to_string(getpid()));
   fs::create_directories(dir);
-  std::string t = ReadFile(kSrc + "/scenes/" + name + ".toml");
+  std::string t = ReadTextFile(kSrc + "/scenes/" + name + ".toml");
   t = Replace(t, "file = \"out/" + name + ".h5\"",
               "file = \"" + (dir / (tag + ".h5")).string() + "\"");
   t = Replace(t, "name = \"" + name + "\"", "name = \"" + tag + "\"");

@@ -19,10 +19,7 @@ namespace fs = std::filesystem;
 
 std::string Scene(const std::string& name, const std::string& tag,
                   const std::vector<std::pair<std::string, std::string>>& edits) {
-  std::ifstream in(std::string(GLEB_SOURCE_DIR) + "/scenes/" + name + ".toml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string t = ss.str();
+  std::string t = ReadTextFile(std::string(GLEB_SOURCE_DIR) + "/scenes/" + name + ".toml");
   const fs::path dir = fs::temp_directory_path() / ("gleb_impl_" + std::to_string(getpid()));
   fs::create_directories(dir);
   auto rep = [&](const std::string& a, const std::string& b) {

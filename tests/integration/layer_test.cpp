@@ -17,10 +17,7 @@ namespace gleb {
 namespace {
 
 TEST(GranularLayer, Settled2385LayerOnTheBeamCarriesItsWeight) {
-  std::ifstream in(std::string(GLEB_SOURCE_DIR) + "/scenes/layer_2385_settle.toml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string t = ss.str();
+  std::string t = ReadTextFile(std::string(GLEB_SOURCE_DIR) + "/scenes/layer_2385_settle.toml");
   const std::string out =
       (std::filesystem::temp_directory_path() / ("gleb_layer_" + std::to_string(getpid()) + ".h5"))
           .string();

@@ -63,10 +63,7 @@ Paths Recorded() {
   fs::create_directories(p.dir);
   p.h5 = p.dir + "/live.h5";
   p.log = p.dir + "/run.lcmlog";
-  std::ifstream in(std::string(GLEB_SOURCE_DIR) + "/scenes/layer_159.toml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string t = ss.str();
+  std::string t = ReadTextFile(std::string(GLEB_SOURCE_DIR) + "/scenes/layer_159.toml");
   t.replace(t.find("duration = 0.02"), 15, "duration = 0.004");
   t.replace(t.find("file = \"out/layer_159.h5\""), 25,
             "file = \"" + p.h5 + "\"\nlcm_log = \"" + p.log +
@@ -98,13 +95,7 @@ TEST(Replay, OfflineReplayOfTheLogIsIdenticalToTheLiveFile) {
 
 TEST(Replay, ThroughTheBusIntoALiveLoggerReportsGapsInsteadOfHidingThem) {
   const Paths p = Recorded();
-  std::string t;
-  {
-    std::ifstream in(p.scene);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    t = ss.str();
-  }
+  std::string t = ReadTextFile(p.scene);
   t.replace(t.find("timeout_ms = 2000"), 17, "timeout_ms = 100");  // short heartbeat
   t.replace(t.find("lcm_log = \"" + p.log + "\"\n"), p.log.size() + 12, "");
   const auto live = All(p.h5);
@@ -157,10 +148,7 @@ TEST(Replay, RecordedContactLoadsDriveAnotherFemImplementationOffline) {
   // peak-to-peak; asserted 1 %).
   const fs::path dir = fs::temp_directory_path() / ("gleb_femreplay_" + std::to_string(getpid()));
   fs::create_directories(dir);
-  std::ifstream in(std::string(GLEB_SOURCE_DIR) + "/scenes/validation_soft.toml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string t = ss.str();
+  std::string t = ReadTextFile(std::string(GLEB_SOURCE_DIR) + "/scenes/validation_soft.toml");
   t.replace(t.find("duration = 1.0"), 14, "duration = 0.1");
   const std::string live = (dir / "live.h5").string(), log = (dir / "run.lcmlog").string();
   t.replace(t.find("file = \"out/validation_soft.h5\""), 31,

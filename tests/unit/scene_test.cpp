@@ -9,14 +9,8 @@
 namespace gleb {
 namespace {
 
-std::string Read(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-const std::string kBase = Read(std::string(GLEB_SOURCE_DIR) + "/scenes/validation_balanced.toml");
+const std::string kBase =
+    ReadTextFile(std::string(GLEB_SOURCE_DIR) + "/scenes/validation_balanced.toml");
 
 std::string Replace(std::string s, const std::string& a, const std::string& b) {
   const size_t p = s.find(a);
