@@ -8,9 +8,7 @@
 
 namespace gleb::dem {
 
-namespace {
-/// The Hermite shape functions alone (Hermite() adds the derivatives).
-inline void HermiteN(double s, double l, double N[4]) {
+void HermiteN(double s, double l, double N[4]) {
   const double x = s / l, x2 = x * x, x3 = x2 * x;
   N[0] = 1 - 3 * x2 + 2 * x3;
   N[1] = l * (x - 2 * x2 + x3);
@@ -18,6 +16,7 @@ inline void HermiteN(double s, double l, double N[4]) {
   N[3] = l * (-x2 + x3);
 }
 
+namespace {
 /// One Newton step on d/ds |p - c(s)|^2 / 2 = -(px - X) - (py - w) w' = 0 for the cubic
 /// w = c0 + c1 s + c2 s^2 + c3 s^3 of the element [xa, xa + l], clamped to it; s unchanged
 /// where the distance is not convex (then the search stops there). Branch-free.
@@ -122,18 +121,18 @@ void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
 
 namespace {
 
-// The closest-point Newton of ClosestBatch over candidates [0, m), branch-free so that it
-// vectorizes; built for the generic ISA, AVX2 and AVX-512 like the pair loop (same numbers:
-// no FMA contraction in this file). Out per candidate: element, s, d2, dx, dy, w and whether
-// the full search is needed.
+// The closest-point Newton of ClosestBatch over candidates [0, m), branch-free and with every
+// load unconditional (indices are computed, not chosen between loads), so that it vectorizes;
+// built for the generic ISA, AVX2 and AVX-512 like the pair loop (same numbers: no FMA
+// contraction in this file). Out per candidate: the raw point and whether the full search is
+// needed.
 struct BatchArgs {
   const int* idx;
   const double *px, *py, *r;
   double r_add, x0, xn, il;
   int ne;
   const double *gx, *c, *wm;
-  int* e;
-  double *s, *d2, *dx, *dy, *w;
+  RawPoints out;
   int* full;
 };
 
@@ -145,15 +144,15 @@ inline __attribute__((always_inline)) void BatchNewton(const BatchArgs& a, int m
   const double* __restrict gx = a.gx;
   const double* __restrict cc = a.c;
   const double* __restrict wm = a.wm;
-  int* __restrict eo = a.e;
-  double* __restrict so = a.s;
-  double* __restrict d2o = a.d2;
-  double* __restrict dxo = a.dx;
-  double* __restrict dyo = a.dy;
-  double* __restrict wo = a.w;
+  int* __restrict eo = a.out.e;
+  double* __restrict so = a.out.s;
+  double* __restrict d2o = a.out.d2;
+  double* __restrict dxo = a.out.dx;
+  double* __restrict dyo = a.out.dy;
+  double* __restrict wo = a.out.w;
   int* __restrict fo = a.full;
   const int ne = a.ne;
-  const double x0 = a.x0, xn = a.xn, il = a.il, r_add = a.r_add;
+  const double x0 = a.x0, xn = a.xn, il = a.il, r_add = a.r_add, top = ne - 1;
 #pragma GCC ivdep
   for (int k = 0; k < m; ++k) {
     const int i = idx[k];
@@ -161,10 +160,12 @@ inline __attribute__((always_inline)) void BatchNewton(const BatchArgs& a, int m
     // The element holding p (as upper_bound would pick it), then Newton from the vertical
     // projection, a fixed three iterations: from that start the error after two is already
     // far below rounding (quadratic convergence; see Closest).
-    const int e_raw = static_cast<int>((p - x0) * il);
-    int e = e_raw < 0 ? 0 : e_raw > ne - 1 ? ne - 1 : e_raw;
-    e = ((e > 0) & (gx[e] > p)) ? e - 1 : e;  // & not &&: both loads are in range
-    e = ((e + 1 < ne) & (gx[e + 1] <= p)) ? e + 1 : e;
+    const double f = (p - x0) * il;
+    // (Clamped in double, then in int: a select feeding the conversion does not vectorize.)
+    const int et = static_cast<int>(std::min(std::max(f, -1.0), top));
+    const int e0 = et < 0 ? 0 : et;
+    const int e1 = e0 - ((e0 > 0) & (gx[e0] > p));  // rounding at a node
+    const int e = e1 + ((e1 + 1 < ne) & (gx[e1 + 1] <= p));
     const double xa = gx[e], l = gx[e + 1] - xa;
     const double c0 = cc[8 * e], c1 = cc[8 * e + 1], c2 = cc[8 * e + 2], c3 = cc[8 * e + 3];
     // Written out, not a loop. Two iterations are not enough on a strongly bent beam
@@ -179,8 +180,8 @@ inline __attribute__((always_inline)) void BatchNewton(const BatchArgs& a, int m
     // beyond the beam's ends, or a reach longer than an element (more than the two neighbours
     // in reach), is unusual: all of these go to the full search.
     const double gl = p - xa, gr = xa + l - p;
-    const double ul = std::max(q - wm[e > 0 ? e - 1 : e], 0.0);
-    const double ur = std::max(q - wm[e + 1 < ne ? e + 1 : e], 0.0);
+    const double ul = std::max(q - wm[e - (e > 0)], 0.0);
+    const double ur = std::max(q - wm[e + (e + 1 < ne)], 0.0);
     const bool left = (e > 0) & (p - reach < xa) & (gl * gl + ul * ul < d2);
     const bool right = (e + 1 < ne) & (p + reach >= xa + l) & (gr * gr + ur * ur < d2);
     fo[k] = left | right | (p < x0) | (p > xn) | (reach >= l);
@@ -201,7 +202,8 @@ __attribute__((target("avx512f,avx512dq,avx512vl"))) void BatchAvx512(const Batc
 }  // namespace
 
 int BeamSurface::ClosestBatch(const int* idx, int m, const double* px, const double* py,
-                              const double* r, double r_add, SurfacePoint* out, int* fallback) {
+                              const double* r, double r_add, const RawPoints& out,
+                              int* fallback) const {
   const BeamGeometry& g = *g_;
   const int ne = g.num_nodes() - 1;
   int nf = 0;
@@ -209,41 +211,28 @@ int BeamSurface::ClosestBatch(const int* idx, int m, const double* px, const dou
     for (int k = 0; k < m; ++k) fallback[nf++] = k;
     return nf;
   }
-  // Scratch (Reserve), indexed from the first candidate's disk: candidate k of a call on a
-  // block of disks [b, e) uses slot idx[0] + k < e, so thread blocks never share a slot.
-  const int off = m > 0 ? idx[0] : 0;
-  BatchArgs a{idx,
-              px,
-              py,
-              r,
-              r_add,
-              g.x[0],
-              g.x[ne],
-              1 / uniform_l_,
-              ne,
-              g.x.data(),
-              c_.data(),
-              wmax_.data(),
-              be_.data() + off,
-              bs_.data() + off,
-              bd2_.data() + off,
-              bdx_.data() + off,
-              bdy_.data() + off,
-              bw_.data() + off,
-              bfull_.data() + off};
+  // The flags go into `fallback` itself, which is then compacted in place (nf <= k).
+  BatchArgs a{
+      idx,        px,        py,           r,   r_add,   g.x[0], g.x[ne], 1 / uniform_l_, ne,
+      g.x.data(), c_.data(), wmax_.data(), out, fallback};
   static const int isa = DemIsa();
   (isa == 2 ? BatchAvx512 : isa == 1 ? BatchAvx2 : BatchGeneric)(a, m);
-  for (int k = 0; k < m; ++k) {
-    if (a.full[k]) {
-      fallback[nf++] = k;
-      continue;
-    }
-    Fill(a.e[k], a.s[k], a.d2[k], a.dx[k], a.dy[k], a.w[k], &out[idx[k]]);
-  }
+  for (int k = 0; k < m; ++k)
+    if (fallback[k]) fallback[nf++] = k;
   return nf;
 }
 
 bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out) const {
+  int e;
+  double s, d2, dx, dy, w;
+  const RawPoints p{&e, &s, &d2, &dx, &dy, &w};
+  if (!ClosestRaw(px, py, reach, p, 0)) return false;
+  Fill(p, 0, out);
+  return true;
+}
+
+bool BeamSurface::ClosestRaw(double px, double py, double reach, const RawPoints& out,
+                             int k) const {
   const BeamGeometry& g = *g_;
   const int ne = g.num_nodes() - 1;
   const double lo = px - reach, hi = px + reach;
@@ -270,7 +259,7 @@ bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out)
     if (best_e >= 0 && gap * gap + up * up >= best_d2) continue;
     const double* c = &c_[8 * e];
     double s = std::clamp(px - xa, 0.0, l);
-    for (int k = 0; k < 20; ++k) {
+    for (int it = 0; it < 20; ++it) {
       const double sn = NewtonStep(c[0], c[1], c[2], c[3], xa, l, px, py, s);
       // (sn == s where the distance is not convex: the search stops.) Quadratic convergence: after
       // a step below 1e-8 l the next one would be below 1e-16 l^2 / (radius of curvature), far
@@ -286,29 +275,26 @@ bool BeamSurface::Closest(double px, double py, double reach, SurfacePoint* out)
       best_dx = dx, best_dy = dy, best_w = w;
     }
   }
-  if (best_e < 0) return false;
-  Fill(best_e, best_s, best_d2, best_dx, best_dy, best_w, out);
-  return true;
+  out.e[k] = best_e;
+  out.s[k] = best_s, out.d2[k] = best_d2, out.dx[k] = best_dx, out.dy[k] = best_dy;
+  out.w[k] = best_w;
+  return best_e >= 0;
 }
 
-void BeamSurface::Fill(int e, double s, double d2, double dx, double dy, double w,
-                       SurfacePoint* out) const {
-  const double xa = g_->x[e], l = g_->x[e + 1] - xa, d = std::sqrt(d2);
+void BeamSurface::Fill(const RawPoints& p, int k, SurfacePoint* out) const {
+  const int e = p.e[k];
+  const double s = p.s[k], dx = p.dx[k], dy = p.dy[k];
+  const double xa = g_->x[e], l = g_->x[e + 1] - xa, d = std::sqrt(p.d2[k]);
   out->element = e;
   out->s = s;
   HermiteN(s, l, out->N);
   out->cx = xa + s;
-  out->cy = w;
+  out->cy = p.w[k];
   out->dist = d;
   out->nx = d > 0 ? dx / d : 0.0;
   out->ny = d > 0 ? dy / d : 1.0;
   const double* v = &c_[8 * e + 4];
   out->w_dot = v[0] + s * (v[1] + s * (v[2] + s * v[3]));
-}
-
-void BeamSurface::Reserve(int n) {
-  be_.resize(n), bfull_.resize(n);
-  for (auto* v : {&bs_, &bd2_, &bdx_, &bdy_, &bw_}) v->resize(n);
 }
 
 bool ClosestPoint(const BeamGeometry& g, const BeamKinematics& k, double px, double py,

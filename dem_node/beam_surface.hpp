@@ -32,12 +32,22 @@ struct SurfacePoint {
   double w_dot = 0;            ///< transverse velocity of the centreline at s
 };
 
+/// The Hermite shape functions on [0, l] at s.
+void HermiteN(double s, double l, double N[4]);
 /// Hermite cubics on [0, l] and their first and second derivatives.
 void Hermite(double s, double l, double N[4], double dN[4], double ddN[4]);
 
 /// The centreline point at abscissa x (x within the beam), with the normal of the deformed
 /// centreline there.
 void PointAt(const BeamGeometry& g, const BeamKinematics& k, double x, SurfacePoint* out);
+
+/// Closest points in raw form, one slot per candidate: element (-1: none in reach), local
+/// coordinate s, the offset (dx, dy) of the centre from the centreline point, its square
+/// d2 = dx^2 + dy^2 and the centreline height w there. Fill turns a slot into a SurfacePoint.
+struct RawPoints {
+  int* e;
+  double *s, *d2, *dx, *dy, *w;
+};
 
 /// The centreline of one beam state as cubics per element, w(s) = c0 + c1 s + c2 s^2 + c3 s^3
 /// and its rate likewise: built once per DEM step, then every disk's closest-point search is
@@ -47,30 +57,30 @@ class BeamSurface {
   void Prepare(const BeamGeometry& g, const BeamKinematics& k);
   /// As ClosestPoint below, for the prepared state.
   bool Closest(double px, double py, double reach, SurfacePoint* out) const;
-  /// Closest points of the disks idx[0..m) (centres px, py, reach r + r_add): fills out[i]
-  /// for most, and lists in fallback the positions k (returned count) that need Closest (a
-  /// neighbour element may hold a closer point, a centre beyond the beam ends, a reach longer
-  /// than an element, a non-uniform mesh). Fixed work per disk, no data-dependent loops.
-  /// Needs Reserve(number of disks) first; calls on disjoint disk blocks may run in parallel.
+  /// The same search, into slot k of `out` (element -1 and false if no element is in reach).
+  bool ClosestRaw(double px, double py, double reach, const RawPoints& out, int k) const;
+  /// Closest points of the disks idx[0..m) (centres px, py, reach r + r_add) into slots
+  /// [0, m) of `out`, in one branch-free vectorized batch; lists in fallback the slots k
+  /// (returned count) that need ClosestRaw instead (a neighbour element may hold a closer
+  /// point, a centre beyond the beam ends, a reach longer than an element, a non-uniform
+  /// mesh). Fixed work per disk; const, so calls on disjoint slots may run in parallel.
   int ClosestBatch(const int* idx, int m, const double* px, const double* py, const double* r,
-                   double r_add, SurfacePoint* out, int* fallback);
-  void Reserve(int n);
+                   double r_add, const RawPoints& out, int* fallback) const;
+  /// The SurfacePoint of slot k (element >= 0).
+  void Fill(const RawPoints& p, int k, SurfacePoint* out) const;
 
   /// An upper bound of the centreline (m): no disk centre above it + reach can touch the beam.
   double top() const { return top_; }
+  /// Per element e: w and its rate as cubics in s, coefficients 8 e + (0..3) and 8 e + (4..7).
+  const double* coefficients() const { return c_.data(); }
+  const BeamGeometry& geometry() const { return *g_; }
 
  private:
-  /// Fills a SurfacePoint for the point s of element e at squared distance d2 = dx^2 + dy^2
-  /// from the centre, centreline height w there.
-  void Fill(int e, double s, double d2, double dx, double dy, double w, SurfacePoint* out) const;
-
   const BeamGeometry* g_ = nullptr;
   std::vector<double> c_;     ///< per element: 4 coefficients of w, 4 of w_dot
   std::vector<double> wmax_;  ///< per element: an upper bound of w over it
   double top_ = 0;
-  double uniform_l_ = 0;         ///< element length of a uniform mesh, else 0
-  std::vector<int> be_, bfull_;  ///< ClosestBatch scratch, per disk slot
-  std::vector<double> bs_, bd2_, bdx_, bdy_, bw_;
+  double uniform_l_ = 0;  ///< element length of a uniform mesh, else 0
 };
 
 /// Finds the closest centreline point to (px, py) over the elements within reach of

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -27,8 +28,6 @@ std::string Where(int disk, double t) {
 
 // Gear 5th-order corrector coefficients for second-order equations with velocity-dependent
 // forces (SPEC §4; Allen & Tildesley, Poschel & Schwager).
-constexpr int kBeamChunk = 32;  // disks per chunk of the parallel disk-beam search
-
 constexpr double kGear[6] = {3.0 / 16, 251.0 / 360, 1.0, 11.0 / 18, 1.0 / 6, 1.0 / 60};
 
 struct RollNone {
@@ -40,24 +39,35 @@ struct RollConstant {
 
 }  // namespace
 
+/// One thread's scratch of a step (its own cache lines).
+struct alignas(64) DemSystem::Work {
+  double moved = 0;        ///< largest squared displacement of its disks since the list build
+  int cand = 0;            ///< disk–beam candidates of its block (slots from its first disk)
+  int contacts = 0;        ///< disk–beam contacts of its block in the last step
+  double max_overlap = 0;  ///< and their largest overlap
+  std::vector<int> touch;  ///< its disks touching the beam in the last step, increasing
+  std::vector<ContactEvent> events;
+  std::exception_ptr err;
+  std::atomic<int> err_phase{std::numeric_limits<int>::max()};  ///< phase of err, if any
+};
+
 /// One model combination: the disk–disk pair loop, the wall loop and the beam's contact law.
 struct DemSystem::Kernel {
   PairRangeFn range = nullptr;
-  LawRangeFn law = nullptr;
-  void (*walls)(DemSystem&, double t) = nullptr;
+  BeamRangeFn beam = nullptr;
+  void (*walls)(DemSystem&, double t, int b, int e) = nullptr;
   NormalOut (*normal)(const PairConst&, const ModelConst&, double, double) = nullptr;
   double (*tangential)(const PairConst&, const ModelConst&, const NormalOut&, double, double,
                        double, double*) = nullptr;
   double (*max_overlap)(const PairConst&) = nullptr;
   bool roll = false;
 
-  /// Rigid walls at x = 0, x = L and a floor, with the beam's material (SPEC §2). Only the
-  /// disks near each wall at the last neighbour-list build are visited (wall_cand_).
+  /// Rigid walls at x = 0, x = L and a floor, with the beam's material (SPEC §2), for disks
+  /// [b, e). Only the disks near each wall at the last neighbour-list build are visited
+  /// (wall_cand_, increasing); the force on each goes to wall_force_ (Tally sums them).
   template <class N, class T, class Rl>
-  static void Walls(DemSystem& s, double t) {
+  static void Walls(DemSystem& s, double t, int b, int e) {
     const DemSpec& d = s.scene_.dem;
-    Reactions& re = s.react_;
-    re.left_x = re.left_y = re.right_x = re.right_y = re.floor_x = re.floor_y = 0;
     if (!d.wall_left && !d.wall_right && !d.has_floor) return;
     const double L = s.scene_.beam.length, dt = s.h_, vs = s.gear_ ? 1.0 / s.h_ : 1.0;
     const double aw = (1 - s.scene_.beam.poisson_ratio * s.scene_.beam.poisson_ratio) /
@@ -65,9 +75,12 @@ struct DemSystem::Kernel {
     const double bw = (2 - s.scene_.beam.poisson_ratio) /
                       (s.scene_.beam.youngs_modulus / (2 * (1 + s.scene_.beam.poisson_ratio)));
     double* wf = s.wall_force_.data();  // per disk and wall: fx, fy (on the disk)
-    double rx[3] = {0, 0, 0}, ry[3] = {0, 0, 0};
     for (int wi = 0; wi < 3; ++wi) {
-      for (const int i : s.wall_cand_[wi]) {
+      const std::vector<int>& wc = s.wall_cand_[wi];
+      const auto lo = std::lower_bound(wc.begin(), wc.end(), b);
+      const auto hi = std::lower_bound(lo, wc.end(), e);
+      for (auto it = lo; it != hi; ++it) {
+        const int i = *it;
         const double x = s.q_[0][0][i], y = s.q_[1][0][i], r = s.r_[i];
         double xi, nx, ny;
         if (wi == 0) {
@@ -100,19 +113,15 @@ struct DemSystem::Kernel {
         if constexpr (Rl::kOn) s.fn_sum_[i] += std::fabs(no.fn);
         wf[6 * i + 2 * wi] = fx;
         wf[6 * i + 2 * wi + 1] = fy;
-        rx[wi] -= fx;  // reactions on the walls, summed in disk order
-        ry[wi] -= fy;
       }
     }
-    re.left_x = rx[0], re.left_y = ry[0], re.right_x = rx[1], re.right_y = ry[1];
-    re.floor_x = rx[2], re.floor_y = ry[2];
   }
 
   template <class N, class T, class Rl>
   static std::unique_ptr<Kernel> Make() {
     auto k = std::make_unique<Kernel>();
     k->range = SelectPairRange(N::kName, T::kName, Rl::kOn);
-    k->law = SelectLawRange(N::kName, T::kName);
+    k->beam = SelectBeamRange(N::kName, T::kName);
     k->walls = &Walls<N, T, Rl>;
     k->normal = &N::Eval;
     k->tangential = &T::Eval;
@@ -191,10 +200,12 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
   {
     const double nu = scene.beam.poisson_ratio, E = scene.beam.youngs_modulus;
     const double ab = (1 - nu * nu) / E, bb = (2 - nu) / (E / (2 * (1 + nu)));
-    for (int i = 0; i < n_; ++i)  // disk–beam: R* = R_disk, m* = the disk's mass
-      beam_pc_.push_back(
-          PairConst{M_PI * thick_[i] / (a_[i] + ab), r_[i], m_[i], (b_[i] + bb) / (a_[i] + ab)});
-    for (int i = 0; i < n_; ++i) beam_max_overlap_.push_back(kernel_->max_overlap(beam_pc_[i]));
+    for (int i = 0; i < n_; ++i) {  // disk–beam: R* = R_disk, m* = the disk's mass
+      beam_k0_.push_back(M_PI * thick_[i] / (a_[i] + ab));
+      beam_eog_.push_back((b_[i] + bb) / (a_[i] + ab));
+      beam_max_overlap_.push_back(
+          kernel_->max_overlap(PairConst{beam_k0_[i], r_[i], m_[i], beam_eog_[i]}));
+    }
   }
   for (auto& dof : q_)
     for (auto& v : dof) v.assign(n_, 0.0);
@@ -205,10 +216,15 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
   in_contact_.assign(n_, 0);
   beam_touch_.assign(n_, 0);
   beam_cf_.assign(n_, {0, 0, 0, 0, 0, 1});
+  beam_el_.assign(n_, 0);
+  beam_ld_.assign(n_, {0, 0, 0, 0});
   cand_.resize(n_);  // disk-beam search: per-disk slots and scratch
-  bc_idx_.resize(n_);
-  bc_fb_.resize(n_);
-  surf_.Reserve(n_);
+  for (auto* v : {&bc_idx_, &bc_el_, &bc_fb_}) v->assign(n_, 0);
+  for (auto* v : {&bc_s_, &bc_d2_, &bc_dx_, &bc_dy_, &bc_w_, &bc_fx_, &bc_fy_, &bc_ft_, &bc_fn_,
+                  &bc_xi_, &bc_nx_, &bc_ny_})
+    v->assign(n_, 0.0);
+  threads_ = std::max(1, d.threads);
+  work_ = std::make_unique<Work[]>(threads_);
   for (int i = 0; i < n_; ++i) {
     const auto& s = d.disks[i];
     q_[0][0][i] = s.x;
@@ -286,10 +302,11 @@ void DemSystem::PlaceInitial(const BeamKinematics& beam0) {
     }
   }
   MaybeRebuild();
+  Partition();  // with the disks now resting on the beam
   Eigen::VectorXd load;
   int c;
   double mo;
-  ComputeForces(0.0, beam_.num_nodes() ? &beam0 : nullptr, false, &load, &c, &mo);
+  ComputeForces(0.0, beam_.num_nodes() ? &beam0 : nullptr, &load, &c, &mo);
   for (int d = 0; d < 3; ++d)
     for (int i = 0; i < n_; ++i) {
       const double acc = f_[d][i] * (d == 2 ? iI_[i] : im_[i]);
@@ -339,33 +356,26 @@ void DemSystem::MaybeRebuild(int known) {
       nl_.eog_[k] = (b_[i] + b_[j]) * es;
     }
   for (auto* v : {&pfx_, &pfy_, &pft_, &pfn_}) v->assign(np, 0.0);
+  Partition();
 }
 
 Eigen::VectorXd DemSystem::CurrentLoad(const BeamKinematics& beam) {
   Eigen::VectorXd load;
   int c;
   double mo;
-  ComputeForces(0.0, &beam, false, &load, &c, &mo);
+  ComputeForces(0.0, &beam, &load, &c, &mo);
   return load;
 }
 
-void DemSystem::ComputeForces(double t, const BeamKinematics* beam, bool compliant,
-                              Eigen::VectorXd* load, int* contacts, double* max_overlap) {
-  BeginForces(beam, load, contacts, max_overlap);
+void DemSystem::ComputeForces(double t, const BeamKinematics* beam, Eigen::VectorXd* load,
+                              int* contacts, double* max_overlap) {
+  // The forces of the current state, on one thread, without time integration.
+  for (int id = 0; id < threads_; ++id) work_[id].touch.clear(), work_[id].contacts = 0;
+  if (beam) surf_.Prepare(beam_, *beam);
   if (PairRange(0, nl_.num_pairs())) ReportPairBlowUp(t);
-  Gather(0, n_);
-  if (beam) BeamCandidates(0, n_);
-  Boundaries(t, beam != nullptr, compliant, load, contacts, max_overlap);
+  DiskForces(t, 0, n_, 0, beam != nullptr, false);
   Finish(0, n_);
-}
-
-void DemSystem::BeginForces(const BeamKinematics* beam, Eigen::VectorXd* load, int* contacts,
-                            double* max_overlap) {
-  load->setZero(2 * beam_.num_nodes());
-  *contacts = 0;
-  *max_overlap = 0;
-  if (!beam) return;
-  surf_.Prepare(beam_, *beam);  // the beam of this step, for every disk's search
+  Tally(load, contacts, max_overlap);
 }
 
 int DemSystem::PairRange(int kb, int ke) {
@@ -442,12 +452,6 @@ void DemSystem::Gather(int b, int e) {
   }
 }
 
-void DemSystem::Boundaries(double t, bool beam, bool compliant, Eigen::VectorXd* load,
-                           int* contacts, double* max_overlap) {
-  kernel_->walls(*this, t);
-  if (beam) BeamForces(t, compliant, load, contacts, max_overlap);
-}
-
 void DemSystem::Finish(int b, int e) {
   double* __restrict fy = f_[1].data();
   const double* __restrict m = m_.data();
@@ -470,60 +474,130 @@ void DemSystem::Finish(int b, int e) {
   }
 }
 
-void DemSystem::BeamCandidates(int b, int e) {
-  // Each disk's own slot: the closest point of the beam for disks that can reach it. The
-  // block's candidates are listed in its own slice of bc_idx_ and searched in one batch.
-  const double top = surf_.top() + beam_.half_thickness;
+void DemSystem::DiskForces(double t, int b, int e, int id, bool beam, bool implicit) {
+  Gather(b, e);
+  kernel_->walls(*this, t, b, e);
+  Work& w = work_[id];
+  w.touch.clear();
+  w.contacts = 0;
+  w.max_overlap = 0;
+  w.cand = 0;
+  if (beam) BeamBlock(t, b, e, id, implicit);
+}
+
+void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
+  // The block's candidates (slots [b, e) of the scratch), their closest points in one batch,
+  // then both laws in one vectorized batch; only the contacts are written back, per disk.
+  Work& wk = work_[id];
+  const double ht = beam_.half_thickness, top = surf_.top() + ht;
   const double* x = q_[0][0].data();
   const double* y = q_[1][0].data();
+  std::fill(beam_touch_.begin() + b, beam_touch_.begin() + e, 0);
   int* idx = bc_idx_.data() + b;
-  int* fb = bc_fb_.data() + b;
   int m = 0;
   for (int i = b; i < e; ++i) {
-    cand_[i].element = -1;
-    if (y[i] - r_[i] <= top) idx[m++] = i;  // else far above the highest point of the beam
+    if (y[i] - r_[i] <= top)
+      idx[m++] = i;
+    else
+      beam_hist_[i] = 0;  // far above the highest point of the beam
   }
-  const int nf =
-      surf_.ClosestBatch(idx, m, x, y, r_.data(), beam_.half_thickness, cand_.data(), fb);
+  wk.cand = m;
+  const RawPoints raw{bc_el_.data() + b, bc_s_.data() + b,  bc_d2_.data() + b,
+                      bc_dx_.data() + b, bc_dy_.data() + b, bc_w_.data() + b};
+  int* fb = bc_fb_.data() + b;
+  const int nf = surf_.ClosestBatch(idx, m, x, y, r_.data(), ht, raw, fb);
   for (int k = 0; k < nf; ++k) {
     const int i = idx[fb[k]];
-    if (!surf_.Closest(x[i], y[i], r_[i] + beam_.half_thickness, &cand_[i])) cand_[i].element = -1;
+    surf_.ClosestRaw(x[i], y[i], r_[i] + ht, raw, fb[k]);
+  }
+  if (implicit || m == 0) return;
+  BeamArgs a;
+  a.disk = idx;
+  a.el = raw.e, a.s = raw.s, a.d2 = raw.d2, a.dx = raw.dx, a.dy = raw.dy;
+  a.c = surf_.coefficients();
+  a.vx = q_[0][1].data(), a.vy = q_[1][1].data(), a.w = q_[2][1].data();
+  a.r = r_.data(), a.m = m_.data(), a.k0 = beam_k0_.data(), a.eog = beam_eog_.data();
+  a.vs = gear_ ? 1.0 / h_ : 1.0, a.dt = h_, a.half_thickness = ht;
+  a.mc = mc_;
+  a.hist = beam_hist_.data();
+  double* fx = bc_fx_.data() + b;
+  double* fy = bc_fy_.data() + b;
+  double* ft = bc_ft_.data() + b;
+  double* fn = bc_fn_.data() + b;
+  double* xio = bc_xi_.data() + b;
+  double* nx = bc_nx_.data() + b;
+  double* ny = bc_ny_.data() + b;
+  a.fx = fx, a.fy = fy, a.ft = ft, a.fn = fn, a.xi = xio, a.nx = nx, a.ny = ny;
+  kernel_->beam(a, m);
+  const double lim = scene_.dem.max_overlap_fraction;
+  for (int k = 0; k < m; ++k) {
+    const double xi = xio[k];
+    if (!(xi > 0)) continue;
+    const int i = idx[k];
+    if (xi > r_[i] * lim || xi >= beam_max_overlap_[i])
+      throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " + Num(xi) +
+                               " m (limit " + Num(r_[i] * lim) + " m)");
+    wk.max_overlap = std::max(wk.max_overlap, xi);
+    ++wk.contacts;
+    wk.touch.push_back(i);
+    beam_touch_[i] = 1;
+    f_[0][i] += fx[k];
+    f_[1][i] += fy[k];
+    f_[2][i] -= r_[i] * ft[k];
+    if (kernel_->roll) fn_sum_[i] += std::fabs(fn[k]);
+    // Reaction on the beam: its vertical component as consistent nodal loads (Hermite shape
+    // functions, SPEC §2), summed by Tally; the horizontal one has no beam DOF and goes to
+    // the supports.
+    const int el = raw.e[k];
+    const double s = raw.s[k], xa = beam_.x[el], l = beam_.x[el + 1] - xa;
+    double N[4];
+    HermiteN(s, l, N);
+    beam_el_[i] = el;
+    for (int q = 0; q < 4; ++q) beam_ld_[i][q] = fy[k] * N[q];
+    beam_cf_[i] = {fx[k], fy[k], xa + s + ht * nx[k], raw.w[k] + ht * ny[k], nx[k], ny[k]};
   }
 }
 
-void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int* contacts,
-                           double* max_overlap) {
-  using C = BeamCandidate;
-  std::vector<C>& cs = beam_cs_;
-  cs.clear();
-  const double vs = gear_ ? 1.0 / h_ : 1.0;
-  std::fill(beam_touch_.begin(), beam_touch_.end(), 0);
-  for (int i = 0; i < n_; ++i) {
-    if (cand_[i].element < 0) {
-      beam_hist_[i] = 0;
-      continue;
+void DemSystem::CompliantBeam(double t) {
+  // Every block's candidates in disk order, with their surface points.
+  struct C {
+    int disk;
+    const SurfacePoint* sp;
+    double xi, xi_dot, vt;
+    PairConst pc;
+  };
+  std::vector<C> cs;
+  const double vs = gear_ ? 1.0 / h_ : 1.0, ht = beam_.half_thickness;
+  for (int id = 0; id < threads_; ++id) {
+    const int b = part_[id];
+    const RawPoints raw{bc_el_.data() + b, bc_s_.data() + b,  bc_d2_.data() + b,
+                        bc_dx_.data() + b, bc_dy_.data() + b, bc_w_.data() + b};
+    for (int k = 0; k < work_[id].cand; ++k) {
+      const int i = bc_idx_[b + k];
+      if (raw.e[k] < 0) {
+        beam_hist_[i] = 0;
+        continue;
+      }
+      SurfacePoint& sp = cand_[i];
+      surf_.Fill(raw, k, &sp);
+      const double xi = ht + r_[i] - sp.dist;
+      if (xi <= 0) {
+        beam_hist_[i] = 0;
+        continue;
+      }
+      const double vx = q_[0][1][i] * vs, vy = q_[1][1][i] * vs, w = q_[2][1][i] * vs;
+      // Approach rate and slip: the beam surface moves with (0, w_dot(s)) (SPEC §2, eq. 11).
+      const double xi_dot = sp.ny * sp.w_dot - (sp.nx * vx + sp.ny * vy);
+      const double vt = (-vx * sp.ny + (vy - sp.w_dot) * sp.nx) - w * r_[i];
+      cs.push_back({i, &sp, xi, xi_dot, vt, PairConst{beam_k0_[i], r_[i], m_[i], beam_eog_[i]}});
     }
-    const SurfacePoint& sp = cand_[i];
-    const double xi = beam_.half_thickness + r_[i] - sp.dist;
-    if (xi <= 0) {
-      beam_hist_[i] = 0;
-      continue;
-    }
-    const double vx = q_[0][1][i] * vs, vy = q_[1][1][i] * vs, w = q_[2][1][i] * vs;
-    // Approach rate and slip: the beam surface moves with (0, w_dot(s)) (SPEC §2, eq. 11).
-    const double xi_dot = sp.ny * sp.w_dot - (sp.nx * vx + sp.ny * vy);
-    const double vt = (-vx * sp.ny + (vy - sp.w_dot) * sp.nx) - w * r_[i];
-    // Disk–beam: R* = R_disk, m* = the disk's mass (documented choice, docs/coupling.md).
-    cs.push_back({i, &sp, xi, xi_dot, vt, &beam_pc_[i]});
   }
   const int m = static_cast<int>(cs.size());
-  std::vector<double>& dxi = beam_dxi_;
-  std::vector<NormalOut>& no = beam_no_;
-  dxi.assign(m, 0.0);
-  no.resize(m);
-  const bool implicit = compliant && beam_.compliance.size() != 0 && m > 0;
+  if (m == 0) return;
+  std::vector<double> dxi(m, 0.0);
+  std::vector<NormalOut> no(m);
   Eigen::MatrixXd gm;
-  if (implicit) {
+  {
     // The beam answers the contact forces through the FEM step's compliance:
     // xi_c(f) = xi_free_c - sum_d g_cd f_d, rates with the velocity factor;
     // g_cd = n_y,c n_y,d N_c^T G N_d (docs/coupling.md).
@@ -546,7 +620,7 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
         const double xi = cs[a].xi - d[a], xd = cs[a].xi_dot - cv * d[a];
         double fa = 0, slope = 0;
         if (xi > 0) {
-          const NormalOut o = kernel_->normal(*cs[a].pc, mc_, xi, xd);
+          const NormalOut o = kernel_->normal(cs[a].pc, mc_, xi, xd);
           fa = o.fn;
           if (fa > 0 || mc_.attraction) slope = o.kn + cv * o.cn;
         }
@@ -558,7 +632,7 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
     Eigen::MatrixXd J;
     if (m == 1) {
       // Scalar: the residual increases strictly with F; root in [0, F_trial].
-      double lo = 0, hi = kernel_->normal(*cs[0].pc, mc_, cs[0].xi, cs[0].xi_dot).fn;
+      double lo = 0, hi = kernel_->normal(cs[0].pc, mc_, cs[0].xi, cs[0].xi_dot).fn;
       eval(F, &res, &J);
       if (res[0] < 0) {
         F[0] = hi;
@@ -589,27 +663,12 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
       dxi[a] = d[a];
       const double xi = cs[a].xi - d[a];
       no[a] = xi > 0
-                  ? kernel_->normal(*cs[a].pc, mc_, xi, cs[a].xi_dot - beam_.velocity_factor * d[a])
+                  ? kernel_->normal(cs[a].pc, mc_, xi, cs[a].xi_dot - beam_.velocity_factor * d[a])
                   : NormalOut{0, 0, 0, 0};
       no[a].fn = F[a];  // the solved force (equal to the law at the solved overlap)
     }
-  } else if (m > 0) {
-    // Explicit beam: both laws for all contacts in one vectorized batch (pair_kernel.hpp).
-    auto& L = beam_law_;
-    for (auto& v : L) v.resize(m);
-    for (int a = 0; a < m; ++a) {
-      const C& k = cs[a];
-      L[0][a] = k.xi, L[1][a] = k.xi_dot, L[2][a] = k.vt, L[3][a] = k.pc->k0;
-      L[4][a] = k.pc->rstar, L[5][a] = k.pc->mstar, L[6][a] = k.pc->e_over_g;
-      L[7][a] = beam_hist_[k.disk];
-    }
-    LawArgs la{L[0].data(), L[1].data(), L[2].data(), L[3].data(), L[4].data(), L[5].data(),
-               L[6].data(), mc_,         h_,          L[7].data(), L[8].data(), L[9].data()};
-    kernel_->law(la, 0, m);
-    for (int a = 0; a < m; ++a) no[a].fn = L[8][a];
   }
-  Reactions& re = react_;
-  re.beam_y = 0;
+  Work& wk = work_[0];
   for (int a = 0; a < m; ++a) {
     const C& k = cs[a];
     const int i = k.disk;
@@ -617,34 +676,63 @@ void DemSystem::BeamForces(double t, bool compliant, Eigen::VectorXd* load, int*
     if (xi > r_[i] * scene_.dem.max_overlap_fraction || xi >= beam_max_overlap_[i])
       throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " + Num(xi) +
                                " m (limit " + Num(r_[i] * scene_.dem.max_overlap_fraction) + " m)");
-    *max_overlap = std::max(*max_overlap, xi);
+    wk.max_overlap = std::max(wk.max_overlap, xi);
     if (no[a].fn > 0 || xi > 0) {
-      ++*contacts;
+      ++wk.contacts;
       beam_touch_[i] = 1;
     }
-    // Tangential force with the (solved) normal force, explicit (docs/coupling.md).
-    double ft;
-    if (implicit) {
-      ft = kernel_->tangential(*k.pc, mc_, no[a], std::max(xi, 0.0), k.vt, h_, &beam_hist_[i]);
-    } else {
-      ft = beam_law_[9][a];
-      beam_hist_[i] = beam_law_[7][a];
-    }
+    // Tangential force with the solved normal force, explicit (docs/coupling.md).
+    const double ft =
+        kernel_->tangential(k.pc, mc_, no[a], std::max(xi, 0.0), k.vt, h_, &beam_hist_[i]);
     const double fx = no[a].fn * k.sp->nx - ft * k.sp->ny, fy = no[a].fn * k.sp->ny + ft * k.sp->nx;
     f_[0][i] += fx;
     f_[1][i] += fy;
     f_[2][i] -= r_[i] * ft;
     if (kernel_->roll) fn_sum_[i] += std::fabs(no[a].fn);
-    beam_cf_[i] = {fx,
-                   fy,
-                   k.sp->cx + beam_.half_thickness * k.sp->nx,
-                   k.sp->cy + beam_.half_thickness * k.sp->ny,
-                   k.sp->nx,
-                   k.sp->ny};
-    // Reaction on the beam: its vertical component as consistent nodal loads (Hermite shape
-    // functions, SPEC §2); the horizontal one has no beam DOF and goes to the supports.
-    for (int q = 0; q < 4; ++q) (*load)[2 * k.sp->element + q] -= fy * k.sp->N[q];
-    re.beam_y -= fy;
+    beam_cf_[i] = {fx, fy, k.sp->cx + ht * k.sp->nx, k.sp->cy + ht * k.sp->ny, k.sp->nx, k.sp->ny};
+    beam_el_[i] = k.sp->element;
+    for (int q = 0; q < 4; ++q) beam_ld_[i][q] = fy * k.sp->N[q];
+    wk.touch.push_back(i);
+  }
+}
+
+void DemSystem::TouchEvents(double t, int b, int e, int id) {
+  // Lift-off and touch-down at DEM-step resolution; a vectorized test first (rarely true).
+  const char* now = beam_touch_.data();
+  char* was = in_contact_.data();
+  int diff = 0;
+  for (int i = b; i < e; ++i) diff |= now[i] ^ was[i];
+  if (!diff) return;
+  for (int i = b; i < e; ++i)
+    if (now[i] != was[i]) {
+      work_[id].events.push_back({t, now[i] ? 2 : 1, i});
+      was[i] = now[i];
+    }
+}
+
+void DemSystem::Tally(Eigen::VectorXd* load, int* contacts, double* max_overlap) {
+  Reactions& re = react_;
+  double rx[3] = {0, 0, 0}, ry[3] = {0, 0, 0};  // reactions on the walls, in disk order
+  for (int wi = 0; wi < 3; ++wi)
+    for (const int i : wall_cand_[wi]) {
+      rx[wi] -= wall_force_[6 * i + 2 * wi];
+      ry[wi] -= wall_force_[6 * i + 2 * wi + 1];
+    }
+  re.left_x = rx[0], re.left_y = ry[0], re.right_x = rx[1], re.right_y = ry[1];
+  re.floor_x = rx[2], re.floor_y = ry[2];
+  load->setZero(2 * beam_.num_nodes());
+  re.beam_y = 0;
+  *contacts = 0;
+  *max_overlap = 0;
+  for (int id = 0; id < threads_; ++id) {
+    const Work& w = work_[id];
+    *contacts += w.contacts;
+    *max_overlap = std::max(*max_overlap, w.max_overlap);
+    for (const int i : w.touch) {
+      const int e = beam_el_[i];
+      for (int q = 0; q < 4; ++q) (*load)[2 * e + q] -= beam_ld_[i][q];
+      re.beam_y -= beam_cf_[i][1];
+    }
   }
 }
 
@@ -736,80 +824,156 @@ int DemSystem::Correct(int b, int e) {
   return std::isfinite(chk) ? 0 : 1;
 }
 
-void DemSystem::Step(double t, const BeamKinematics* beam, bool compliant, Eigen::VectorXd* load,
-                     int* contacts, double* max_overlap) {
-  const int n = n_, th = scene_.dem.threads;
-  int chk = 0;
-  if (th <= 1) {
-    Predict(0, n);
-    MaybeRebuild();
-    ComputeForces(t, beam, compliant, load, contacts, max_overlap);
-    chk = Correct(0, n);
-  } else {
-    // One parallel region per step: every thread takes a contiguous block of disks (and of
-    // pairs); the serial parts (neighbour-list rebuild, walls, disk–beam assembly) run in
-    // `single`. Each phase writes only its own block, so the numbers do not depend on the
-    // thread count. Exceptions are carried out of the region and rethrown.
-    BeginForces(beam, load, contacts, max_overlap);
-    std::exception_ptr err;
-    int bad = 0;
-    moved_.assign(th, 0.0);  // per thread, for the neighbour-list check
-#pragma omp parallel num_threads(th) reduction(| : bad, chk)
-    {
-      const int nt = omp_get_num_threads(), id = omp_get_thread_num();
-      const int b = n * id / nt, e = n * (id + 1) / nt;
-      Predict(b, e);
-      moved_[id] = nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), n, b, e);
-#pragma omp barrier
-#pragma omp single
-      {
-        try {
-          const auto [lo, hi] = std::minmax_element(moved_.begin(), moved_.begin() + nt);
-          MaybeRebuild(*lo < 0 || *hi > nl_.Limit2() ? 1 : 0);
-        } catch (...) {
-          err = std::current_exception();
-        }
+void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* res) {
+  const bool beam = bw != nullptr;
+  const bool implicit = beam && bw->compliant && has_compliance();
+  const int th = threads_;
+  constexpr int kNone = std::numeric_limits<int>::max();
+  for (int id = 0; id < th; ++id) {
+    work_[id].err = nullptr;
+    work_[id].err_phase.store(kNone);
+    work_[id].events.clear();
+  }
+  BeamKinematics k;
+  auto prepare = [&](int j) {  // the beam of step j
+    if (!beam) return;
+    if (bw->compliant) {  // the FEM's free prediction at the window's end
+      surf_.Prepare(beam_, bw->free_end);
+      return;
+    }
+    k.u = bw->start.u + (j * h_) * bw->start.v;  // explicit: the start state carried on
+    k.v = bw->start.v;
+    surf_.Prepare(beam_, k);
+  };
+  Eigen::VectorXd load;
+  auto finish_step = [&](int j) {  // the sums of step j (one thread)
+    int c;
+    double mo;
+    Tally(&load, &c, &mo);
+    if (res) {
+      res->load += load;
+      res->reactions.Add(react_, 1.0 / n);
+      res->max_overlap = std::max(res->max_overlap, mo);
+      res->beam_contacts = c;
+    }
+    impulse_.Add(react_, h_);
+    ++steps_;
+    if (steps_ % 256 == 0) CheckEnergy(t_start + j * h_);
+  };
+  // One thread's part of the n steps. Per step: predict its disks | (rebuild,) prepare the
+  // beam and sum the previous step, its pairs | its disks' forces and correction. The serial
+  // pieces overlap with the pair loop; every phase writes only its own block, so the numbers
+  // do not depend on the thread count. An error stops every thread at the next barrier
+  // (phase numbers: a thread that fails after a barrier is seen at the following one).
+  auto body = [&](int id, int nt, auto&& barrier) {
+    Work& me = work_[id];
+    int phase = 0;
+    auto guard = [&](auto&& f) {
+      if (me.err_phase.load(std::memory_order_relaxed) != kNone) return;
+      try {
+        f();
+      } catch (...) {
+        me.err = std::current_exception();
+        me.err_phase.store(phase, std::memory_order_relaxed);
       }
-      if (!err) {
-        const int64_t np = nl_.num_pairs();
-        bad |= PairRange(static_cast<int>(np * id / nt), static_cast<int>(np * (id + 1) / nt));
-#pragma omp barrier
-        Gather(b, e);
-        // The disks near the beam are the first rows of a layer: deal their search out in
-        // chunks, round robin, so that both threads share it.
-        if (beam)
-          for (int c = id * kBeamChunk; c < n; c += nt * kBeamChunk)
-            BeamCandidates(c, std::min(n, c + kBeamChunk));
-#pragma omp barrier
-#pragma omp single
-        {
-          try {
-            Boundaries(t, beam != nullptr, compliant, load, contacts, max_overlap);
-          } catch (...) {
-            err = std::current_exception();
-          }
-        }
-        if (!err) {
+    };
+    auto sync = [&] {  // true: stop
+      barrier();
+      ++phase;
+      for (int q = 0; q < nt; ++q)
+        if (work_[q].err_phase.load(std::memory_order_relaxed) < phase) return true;
+      return false;
+    };
+    for (int j = 1; j <= n; ++j) {
+      const double t = t_start + j * h_;
+      guard([&] {
+        Predict(part_[id], part_[id + 1]);
+        me.moved = nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), n_, part_[id], part_[id + 1]);
+      });
+      if (sync()) return;
+      bool rebuild = false;
+      for (int q = 0; q < nt; ++q) rebuild |= work_[q].moved < 0 || work_[q].moved > nl_.Limit2();
+      if (rebuild) {  // rare: one thread, the others wait
+        if (id == 0)
+          guard([&] {
+            if (j > 1) finish_step(j - 1);
+            MaybeRebuild(1);
+            prepare(j);
+          });
+        if (sync()) return;
+      } else {
+        if (id == 0) guard([&] { prepare(j); });
+        if (id == nt - 1 && j > 1) guard([&] { finish_step(j - 1); });
+      }
+      guard([&] {
+        if (PairRange(ppart_[id], ppart_[id + 1])) ReportPairBlowUp(t);
+      });
+      if (sync()) return;
+      const int b = part_[id], e = part_[id + 1];
+      if (!implicit) {
+        guard([&] {
+          DiskForces(t, b, e, id, beam, false);
           Finish(b, e);
-          chk |= Correct(b, e);
-        }
+          if (Correct(b, e)) ReportNonFinite(t, b, e);
+          if (beam) TouchEvents(t, b, e, id);
+        });
+      } else {  // the contacts are coupled through the compliance: one thread solves them
+        guard([&] { DiskForces(t, b, e, id, true, true); });
+        if (sync()) return;
+        if (id == 0) guard([&] { CompliantBeam(t); });
+        if (sync()) return;
+        guard([&] {
+          Finish(b, e);
+          if (Correct(b, e)) ReportNonFinite(t, b, e);
+          TouchEvents(t, b, e, id);
+        });
       }
     }
-    if (bad) ReportPairBlowUp(t);
-    if (err) std::rethrow_exception(err);
+  };
+  if (th == 1) {
+    body(0, 1, [] {});  // no OpenMP region at all
+  } else {
+    int team = th;
+#pragma omp parallel num_threads(th)
+    {
+      if (omp_get_num_threads() != th) {
+#pragma omp master
+        team = omp_get_num_threads();
+      } else {
+        body(omp_get_thread_num(), th, [] {
+#pragma omp barrier
+        });
+      }
+    }
+    if (team != th)
+      throw std::runtime_error("dem.threads = " + std::to_string(th) + " but OpenMP gave " +
+                               std::to_string(team) + " threads (OMP_THREAD_LIMIT?)");
   }
-  impulse_.Add(react_, h_);
-  ++steps_;
-  CheckState(t, chk);
+  int first = -1;  // the earliest error (then the lowest thread, i.e. the lowest disks)
+  for (int id = 0; id < th; ++id) {
+    const int p = work_[id].err_phase.load();
+    if (p != kNone && (first < 0 || p < work_[first].err_phase.load())) first = id;
+  }
+  if (first >= 0) std::rethrow_exception(work_[first].err);
+  if (n > 0) finish_step(n);
+  // Events in time order, within a step in disk order (the blocks are in disk order).
+  const size_t e0 = events_.size();
+  for (int id = 0; id < th; ++id)
+    events_.insert(events_.end(), work_[id].events.begin(), work_[id].events.end());
+  if (th > 1)
+    std::stable_sort(events_.begin() + e0, events_.end(),
+                     [](const ContactEvent& a, const ContactEvent& b) { return a.time < b.time; });
 }
 
-void DemSystem::CheckState(double t, int chk) {
-  if (chk)  // the corrector saw a non-finite position or velocity: name the disk
-    for (int i = 0; i < n_; ++i)
-      for (int d = 0; d < 3; ++d)
-        if (!std::isfinite(q_[d][0][i]) || !std::isfinite(q_[d][1][i]))
-          throw std::runtime_error("blow-up: non-finite state of " + Where(i, t));
-  if (steps_ % 256 != 0) return;
+void DemSystem::ReportNonFinite(double t, int b, int e) const {
+  for (int i = b; i < e; ++i)
+    for (int d = 0; d < 3; ++d)
+      if (!std::isfinite(q_[d][0][i]) || !std::isfinite(q_[d][1][i]))
+        throw std::runtime_error("blow-up: non-finite state of " + Where(i, t));
+  throw std::runtime_error("blow-up: non-finite state at t = " + Num(t) + " s");
+}
+
+void DemSystem::CheckEnergy(double t) {
   // A jump of the kinetic energy by 100x over 256 steps, above the energy scale of a fall of
   // one radius under gravity, is a blow-up.
   const double ke = KineticEnergy();
@@ -819,6 +983,40 @@ void DemSystem::CheckState(double t, int chk) {
     throw std::runtime_error("blow-up: kinetic energy jumped from " + Num(ke_check_) + " J to " +
                              Num(ke) + " J by t = " + Num(t) + " s");
   ke_check_ = ke;
+}
+
+void DemSystem::Partition() {
+  // Disk blocks balanced by an estimate of each disk's cost in the per-disk phase (integrator
+  // and rolling, its pair forces to sum, walls, the beam), pair blocks by count; edges on
+  // multiples of 8 so that no two threads write one cache line of a per-disk or per-pair array.
+  // Any partition gives the same numbers (every phase writes per disk or per pair).
+  const int th = threads_, np = nl_.num_pairs();
+  part_.assign(th + 1, n_);
+  ppart_.assign(th + 1, np);
+  part_[0] = ppart_[0] = 0;
+  if (th == 1) return;
+  // Weights in ns on this machine's 2385-disk layer (bench/dem_bench, perf).
+  constexpr double kDisk = 8.5, kRole = 1.0, kWall = 20, kBeam = 25;
+  std::vector<double> cost(n_);
+  for (int i = 0; i < n_; ++i)
+    cost[i] = kDisk +
+              kRole * (nl_.start_[i + 1] - nl_.start_[i] + nl_.tstart_[i + 1] - nl_.tstart_[i]) +
+              (beam_touch_[i] || in_contact_[i] ? kBeam : 0.0);
+  for (const auto& wc : wall_cand_)
+    for (const int i : wc) cost[i] += kWall;
+  double total = 0;
+  for (const double c : cost) total += c;
+  double acc = 0;
+  int i = 0;
+  for (int id = 1; id < th; ++id) {
+    while (i < n_ && acc + 0.5 * cost[i] < total * id / th) acc += cost[i++];
+    const int edge = std::clamp((i + 4) / 8 * 8, part_[id - 1], n_);
+    for (; i < edge; ++i) acc += cost[i];
+    for (; i > edge; --i) acc -= cost[i - 1];
+    part_[id] = edge;
+    const int pe = static_cast<int>(static_cast<int64_t>(np) * id / th);
+    ppart_[id] = std::clamp((pe + 4) / 8 * 8, ppart_[id - 1], np);
+  }
 }
 
 double DemSystem::KineticEnergy() const {
@@ -833,45 +1031,12 @@ double DemSystem::KineticEnergy() const {
 WindowResult DemSystem::Window(double t_start, const BeamWindow& bw) {
   WindowResult res;
   res.load = Eigen::VectorXd::Zero(2 * beam_.num_nodes());
-  Eigen::VectorXd load;
-  BeamKinematics k;
-  const int ns = scene_.substeps;
-  for (int j = 1; j <= ns; ++j) {
-    const double tau = j * h_, t = t_start + tau;
-    const bool compliant = bw.compliant;
-    if (compliant) {
-      k = bw.free_end;
-    } else {  // explicit: the start state carried on with its velocity
-      k.u = bw.start.u + tau * bw.start.v;
-      k.v = bw.start.v;
-    }
-    int c = 0;
-    double mo = 0;
-    Step(t, &k, compliant, &load, &c, &mo);
-    res.load += load;
-    res.reactions.Add(react_, 1.0 / ns);
-    res.max_overlap = std::max(res.max_overlap, mo);
-    res.beam_contacts = c;
-    // Lift-off and touch-down events, at DEM-step resolution (contact flags set by the
-    // beam-contact pass of this step).
-    for (int i = 0; i < n_; ++i) {
-      const bool now = beam_touch_[i] != 0;
-      if (now != static_cast<bool>(in_contact_[i])) {
-        events_.push_back({t, now ? 2 : 1, i});
-        in_contact_[i] = now;
-      }
-    }
-  }
-  res.load /= ns;
+  Run(t_start, scene_.substeps, &bw, &res);
+  res.load /= scene_.substeps;
   return res;
 }
 
-void DemSystem::Advance(double t_start, int n) {
-  Eigen::VectorXd load;
-  int c;
-  double mo;
-  for (int j = 1; j <= n; ++j) Step(t_start + j * h_, nullptr, false, &load, &c, &mo);
-}
+void DemSystem::Advance(double t_start, int n) { Run(t_start, n, nullptr, nullptr); }
 
 std::vector<ContactRecord> DemSystem::Contacts() const {
   std::vector<ContactRecord> out;

@@ -111,29 +111,35 @@ class DemSystem {
   struct Kernel;
 
  private:
-  void ComputeForces(double t, const BeamKinematics* beam, bool compliant, Eigen::VectorXd* load,
-                     int* contacts, double* max_overlap);
-  void Step(double t, const BeamKinematics* beam, bool compliant, Eigen::VectorXd* load,
-            int* contacts, double* max_overlap);
-  // The phases of a step over disks [b, e) or pairs [kb, ke): one thread runs them in order,
-  // or each thread of one parallel region runs its block, with barriers between (Step).
+  struct Work;  // per-thread scratch (dem.cpp)
+  void ComputeForces(double t, const BeamKinematics* beam, Eigen::VectorXd* load, int* contacts,
+                     double* max_overlap);
+  /// n steps from t_start: one thread runs the phases below in order; several run them on
+  /// their blocks in one parallel region for all n steps, two barriers per step (dem.cpp).
+  /// `bw` null: no beam; `res` null: nothing accumulated (DEM-only stepping).
+  void Run(double t_start, int n, const BeamWindow* bw, WindowResult* res);
+  // The phases of a step over disks [b, e) or pairs [kb, ke).
   void Predict(int b, int e);
-  /// Zeroes the outputs and prepares the beam surface of this step (one thread).
-  void BeginForces(const BeamKinematics* beam, Eigen::VectorXd* load, int* contacts,
-                   double* max_overlap);
   int PairRange(int kb, int ke);  ///< nonzero: some pair overlaps beyond its limit
   void Gather(int b, int e);
-  void BeamCandidates(int b, int e);  ///< needs surf_ prepared and cand_ sized
-  void Boundaries(double t, bool beam, bool compliant, Eigen::VectorXd* load, int* contacts,
-                  double* max_overlap);  ///< walls and disk–beam forces, one thread
-  void BeamForces(double t, bool compliant, Eigen::VectorXd* load, int* contacts,
-                  double* max_overlap);
-  void Finish(int b, int e);  ///< gravity, rolling resistance
-  int Correct(int b, int e);  ///< nonzero iff some position or velocity is not finite
+  /// Pair sums, walls and disk–beam contacts of disks [b, e) by thread `id` (per-disk outputs
+  /// only; Tally sums them). implicit: only the beam search (CompliantBeam does the rest).
+  void DiskForces(double t, int b, int e, int id, bool beam, bool implicit);
+  void BeamBlock(double t, int b, int e, int id, bool implicit);
+  void CompliantBeam(double t);  ///< the disk–beam contacts against the FEM's compliance
+  void Finish(int b, int e);     ///< gravity, rolling resistance
+  int Correct(int b, int e);     ///< nonzero iff some position or velocity is not finite
+  void TouchEvents(double t, int b, int e, int id);
+  /// The step's reactions, nodal load on the beam, beam contacts and largest overlap, summed
+  /// from the per-disk outputs in disk order (the same numbers for any thread count).
+  void Tally(Eigen::VectorXd* load, int* contacts, double* max_overlap);
   [[noreturn]] void ReportPairBlowUp(double t) const;
+  [[noreturn]] void ReportNonFinite(double t, int b, int e) const;
   /// Rebuilds the neighbour list if needed: known = 1 rebuild, 0 do not, -1 check here.
   void MaybeRebuild(int known = -1);
-  void CheckState(double t, int chk);
+  /// Blocks of disks and of pairs per thread, balanced by an estimate of their cost.
+  void Partition();
+  void CheckEnergy(double t);
   double StableStepEstimate() const;
 
   const Scene& scene_;
@@ -157,27 +163,27 @@ class DemSystem {
   std::unique_ptr<Kernel> kernel_;
   // Walls (left, right, floor): tangential history per disk.
   std::array<std::vector<double>, 3> wall_hist_;
-  std::vector<double> wall_force_;
+  std::vector<double> wall_force_;             ///< per disk and wall: fx, fy on the disk
   std::array<std::vector<int>, 3> wall_cand_;  ///< disks near each wall at the last build
   std::vector<double> beam_hist_;
   std::vector<char> in_contact_, beam_touch_;
-  std::vector<SurfacePoint> cand_;
-  BeamSurface surf_;                 ///< the beam of the current DEM step
-  std::vector<double> moved_;        ///< per thread: largest displacement since the list build
-  std::vector<int> bc_idx_, bc_fb_;  ///< closest-point batch scratch (per thread block)
-  struct BeamCandidate {
-    int disk;
-    const SurfacePoint* sp;  ///< into cand_
-    double xi, xi_dot, vt;
-    const PairConst* pc;  ///< into beam_pc_
-  };
-  std::vector<BeamCandidate> beam_cs_;  // per-step scratch of BeamForces
-  std::vector<double> beam_dxi_;
-  std::vector<NormalOut> beam_no_;
-  std::vector<PairConst> beam_pc_;                ///< disk–beam law constants per disk
-  std::vector<double> beam_max_overlap_;          ///< where the law ends, per disk
-  std::array<std::vector<double>, 10> beam_law_;  ///< the explicit laws' batch (LawArgs)
-  std::vector<std::array<double, 6>> beam_cf_;    ///< per disk: fx, fy on the disk, point, normal
+  BeamSurface surf_;  ///< the beam of the current DEM step
+  // Disk–beam law constants per disk (R* = R, m* = m) and where the law ends.
+  std::vector<double> beam_k0_, beam_eog_, beam_max_overlap_;
+  // Disk–beam scratch, one slot per disk (a thread's block [b, e) uses slots [b, e)): the
+  // candidates, their raw closest points (RawPoints) and the kernel's outputs (BeamArgs).
+  std::vector<int> bc_idx_, bc_el_, bc_fb_;
+  std::vector<double> bc_s_, bc_d2_, bc_dx_, bc_dy_, bc_w_;
+  std::vector<double> bc_fx_, bc_fy_, bc_ft_, bc_fn_, bc_xi_, bc_nx_, bc_ny_;
+  // Per disk touching the beam in the last step: element, nodal loads fy N_q, and for
+  // snapshots fx, fy on the disk, contact point, normal.
+  std::vector<int> beam_el_;
+  std::vector<std::array<double, 4>> beam_ld_;
+  std::vector<std::array<double, 6>> beam_cf_;
+  std::vector<SurfacePoint> cand_;  ///< compliant scheme: the candidates' surface points
+  std::vector<int> part_, ppart_;   ///< per thread: first disk, first pair (+ the ends)
+  std::unique_ptr<Work[]> work_;
+  int threads_ = 1;
   std::vector<ContactEvent> events_;
   Reactions react_, impulse_;
   double dt_stable_ = 0;

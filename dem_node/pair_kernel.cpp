@@ -34,22 +34,22 @@ GLEB_PAIR_RANGE(l_l_0, LinearNormal, LinearTangential, false)
 GLEB_PAIR_RANGE(l_l_1, LinearNormal, LinearTangential, true)
 #undef GLEB_PAIR_RANGE
 
-#define GLEB_LAW_RANGE(NAME, N, T)                                                                 \
-  void NAME##_generic(const LawArgs& a, int b, int e) { LawRange<N, T>(a, b, e); }                 \
-  __attribute__((target("avx2"))) void NAME##_avx2(const LawArgs& a, int b, int e) {               \
-    LawRange<N, T>(a, b, e);                                                                       \
-  }                                                                                                \
-  __attribute__((target("avx512f,avx512dq,avx512vl"))) void NAME##_avx512(const LawArgs& a, int b, \
-                                                                          int e) {                 \
-    LawRange<N, T>(a, b, e);                                                                       \
+#define GLEB_BEAM_RANGE(NAME, N, T)                                                          \
+  void NAME##_generic(const BeamArgs& a, int m) { BeamRange<N, T>(a, m); }                   \
+  __attribute__((target("avx2"))) void NAME##_avx2(const BeamArgs& a, int m) {               \
+    BeamRange<N, T>(a, m);                                                                   \
+  }                                                                                          \
+  __attribute__((target("avx512f,avx512dq,avx512vl"))) void NAME##_avx512(const BeamArgs& a, \
+                                                                          int m) {           \
+    BeamRange<N, T>(a, m);                                                                   \
   }
-GLEB_LAW_RANGE(law_h_n, HertzNormal, NoTangential)
-GLEB_LAW_RANGE(law_h_m, HertzNormal, MindlinTangential)
-GLEB_LAW_RANGE(law_h_l, HertzNormal, LinearTangential)
-GLEB_LAW_RANGE(law_l_n, LinearNormal, NoTangential)
-GLEB_LAW_RANGE(law_l_m, LinearNormal, MindlinTangential)
-GLEB_LAW_RANGE(law_l_l, LinearNormal, LinearTangential)
-#undef GLEB_LAW_RANGE
+GLEB_BEAM_RANGE(beam_h_n, HertzNormal, NoTangential)
+GLEB_BEAM_RANGE(beam_h_m, HertzNormal, MindlinTangential)
+GLEB_BEAM_RANGE(beam_h_l, HertzNormal, LinearTangential)
+GLEB_BEAM_RANGE(beam_l_n, LinearNormal, NoTangential)
+GLEB_BEAM_RANGE(beam_l_m, LinearNormal, MindlinTangential)
+GLEB_BEAM_RANGE(beam_l_l, LinearNormal, LinearTangential)
+#undef GLEB_BEAM_RANGE
 
 }  // namespace
 
@@ -84,13 +84,13 @@ PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangen
   return table[nm][tm][roll ? 1 : 0][DemIsa()];
 }
 
-LawRangeFn SelectLawRange(const std::string& normal, const std::string& tangential) {
-  static const LawRangeFn table[2][3][3] = {{{law_h_n_generic, law_h_n_avx2, law_h_n_avx512},
-                                             {law_h_m_generic, law_h_m_avx2, law_h_m_avx512},
-                                             {law_h_l_generic, law_h_l_avx2, law_h_l_avx512}},
-                                            {{law_l_n_generic, law_l_n_avx2, law_l_n_avx512},
-                                             {law_l_m_generic, law_l_m_avx2, law_l_m_avx512},
-                                             {law_l_l_generic, law_l_l_avx2, law_l_l_avx512}}};
+BeamRangeFn SelectBeamRange(const std::string& normal, const std::string& tangential) {
+  static const BeamRangeFn table[2][3][3] = {{{beam_h_n_generic, beam_h_n_avx2, beam_h_n_avx512},
+                                              {beam_h_m_generic, beam_h_m_avx2, beam_h_m_avx512},
+                                              {beam_h_l_generic, beam_h_l_avx2, beam_h_l_avx512}},
+                                             {{beam_l_n_generic, beam_l_n_avx2, beam_l_n_avx512},
+                                              {beam_l_m_generic, beam_l_m_avx2, beam_l_m_avx512},
+                                              {beam_l_l_generic, beam_l_l_avx2, beam_l_l_avx512}}};
   const int nm = normal == "linear" ? 1 : 0;
   const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
   return table[nm][tm][DemIsa()];

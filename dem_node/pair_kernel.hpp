@@ -87,43 +87,87 @@ inline __attribute__((always_inline)) int PairRange(const PairArgs& a, int begin
   return bad;
 }
 
-/// A batch of contacts with known geometry (the disk–beam contacts of a step): the normal and
-/// tangential laws over [begin, end), vectorized like the pair loop.
-struct LawArgs {
-  const double *xi, *xi_dot, *vt;          ///< overlap, approach rate, slip velocity
-  const double *k0, *rstar, *mstar, *eog;  ///< law constants
+/// The disk–beam contacts of a block of candidates (SPEC §2, eq. 11), vectorized like the pair
+/// loop: from each candidate's raw closest point (BeamSurface::ClosestBatch) the normal, the
+/// overlap xi = h/2 + R - d, the approach rate and the slip against the surface moving with
+/// (0, w_dot(s)), and both laws with R* = R and m* = m of the disk (docs/coupling.md).
+struct BeamArgs {
+  const int* disk;  ///< per candidate: the disk
+  // Per candidate: closest point (element -1: none in reach), s, offset and its square.
+  const int* el;
+  const double *s, *d2, *dx, *dy;
+  const double* c;  ///< the beam's cubics (BeamSurface::coefficients)
+  // Per disk: velocity (scaled by vs), angular velocity, radius, mass, law constants.
+  const double *vx, *vy, *w, *r, *m, *k0, *eog;
+  double vs, dt, half_thickness;
   ModelConst mc;
-  double dt;
-  double* hist;     ///< tangential history (in/out)
-  double *fn, *ft;  ///< out: normal force and tangential force along t
+  double* hist;  ///< tangential history per disk (in/out; zero where no contact)
+  // Out per candidate: force on the disk (x, y), tangential force along t = (-n_y, n_x),
+  // normal force, overlap (0: no contact), unit normal.
+  double *fx, *fy, *ft, *fn, *xi, *nx, *ny;
 };
-using LawRangeFn = void (*)(const LawArgs&, int begin, int end);
+using BeamRangeFn = void (*)(const BeamArgs&, int m);
 
 template <class N, class T>
-inline __attribute__((always_inline)) void LawRange(const LawArgs& a, int begin, int end) {
-  const double* __restrict xi = a.xi;
-  const double* __restrict xid = a.xi_dot;
-  const double* __restrict vt = a.vt;
+inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
+  const int* __restrict disk = a.disk;
+  const int* __restrict el = a.el;
+  const double* __restrict sp = a.s;
+  const double* __restrict d2p = a.d2;
+  const double* __restrict dxp = a.dx;
+  const double* __restrict dyp = a.dy;
+  const double* __restrict c = a.c;
+  const double* __restrict vx = a.vx;
+  const double* __restrict vy = a.vy;
+  const double* __restrict w = a.w;
+  const double* __restrict r = a.r;
+  const double* __restrict mass = a.m;
   const double* __restrict k0 = a.k0;
-  const double* __restrict rstar = a.rstar;
-  const double* __restrict mstar = a.mstar;
   const double* __restrict eog = a.eog;
   double* __restrict hist = a.hist;
-  double* __restrict fno = a.fn;
+  double* __restrict fxo = a.fx;
+  double* __restrict fyo = a.fy;
   double* __restrict fto = a.ft;
+  double* __restrict fno = a.fn;
+  double* __restrict xio = a.xi;
+  double* __restrict nxo = a.nx;
+  double* __restrict nyo = a.ny;
+  const double vs = a.vs, dt = a.dt, ht = a.half_thickness;
   const ModelConst mc = a.mc;
-  const double dt = a.dt;
 #pragma GCC ivdep
-  for (int k = begin; k < end; ++k) {
-    const PairConst pc{k0[k], rstar[k], mstar[k], eog[k]};
-    const NormalOut no = N::Eval(pc, mc, xi[k], xid[k]);
-    double h = hist[k];
-    fto[k] = T::Eval(pc, mc, no, xi[k], vt[k], dt, &h);
-    hist[k] = h;
-    fno[k] = no.fn;
+  for (int k = 0; k < m; ++k) {
+    const int i = disk[k], e = el[k];
+    const int ec = e + (e < 0);  // a valid element for the loads of a masked lane
+    const double s = sp[k], d = std::sqrt(d2p[k]);
+    const bool pos = d > 0;
+    const double dd = pos ? d : 1.0;
+    const double nx = pos ? dxp[k] / dd : 0.0, ny = pos ? dyp[k] / dd : 1.0;
+    const double* v = c + 8 * ec + 4;
+    const double wd = v[0] + s * (v[1] + s * (v[2] + s * v[3]));
+    const double ri = r[i];
+    const double xi = ht + ri - d;
+    const bool touch = (e >= 0) & (xi > 0);
+    const double ux = vx[i] * vs, uy = vy[i] * vs, om = w[i] * vs;
+    const double xi_dot = ny * wd - (nx * ux + ny * uy);
+    const double vt = (-ux * ny + (uy - wd) * nx) - om * ri;
+    const PairConst pc{k0[i], ri, mass[i], eog[i]};
+    // Lanes out of contact evaluate the law at a harmless overlap and are masked below.
+    const double xe = touch ? xi : 1e-3 * ri;
+    const NormalOut no = N::Eval(pc, mc, xe, xi_dot);
+    double h = hist[i];
+    const double ft = T::Eval(pc, mc, no, xe, vt, dt, &h);
+    hist[i] = touch ? h : 0.0;  // an ended contact drops its history
+    const double fn = touch ? no.fn : 0.0, ftt = touch ? ft : 0.0;
+    fxo[k] = fn * nx - ftt * ny;
+    fyo[k] = fn * ny + ftt * nx;
+    fto[k] = ftt;
+    fno[k] = fn;
+    xio[k] = touch ? xi : 0.0;
+    nxo[k] = nx;
+    nyo[k] = ny;
   }
 }
-LawRangeFn SelectLawRange(const std::string& normal, const std::string& tangential);
+BeamRangeFn SelectBeamRange(const std::string& normal, const std::string& tangential);
 
 /// The pair-range function of a model combination for this machine (AVX2 if it has it, or
 /// the generic build; GLEB_DEM_ISA=generic forces the generic one).

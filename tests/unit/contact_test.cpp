@@ -161,12 +161,16 @@ TEST(BeamContact, BatchedClosestPointAgreesWithTheFullSearch) {
     py[i] = sp.cy + uh(rng);
     idx[i] = i;
   }
-  bs.Reserve(n);
-  std::vector<SurfacePoint> out(n);
-  const int nf = bs.ClosestBatch(idx.data(), n, px.data(), py.data(), r.data(), 1.25e-4, out.data(),
-                                 fb.data());
+  std::vector<int> el(n);
+  std::vector<double> s(n), d2(n), dx(n), dy(n), w(n);
+  const RawPoints raw{el.data(), s.data(), d2.data(), dx.data(), dy.data(), w.data()};
+  const int nf =
+      bs.ClosestBatch(idx.data(), n, px.data(), py.data(), r.data(), 1.25e-4, raw, fb.data());
   std::vector<char> full(n, 0);
   for (int k2 = 0; k2 < nf; ++k2) full[fb[k2]] = 1;
+  std::vector<SurfacePoint> out(n);
+  for (int i = 0; i < n; ++i)
+    if (!full[i]) bs.Fill(raw, i, &out[i]);
   double worst = 0;
   int checked = 0;
   for (int i = 0; i < n; ++i) {
