@@ -8,14 +8,6 @@
 
 namespace gleb::dem {
 
-void HermiteN(double s, double l, double N[4]) {
-  const double x = s / l, x2 = x * x, x3 = x2 * x;
-  N[0] = 1 - 3 * x2 + 2 * x3;
-  N[1] = l * (x - 2 * x2 + x3);
-  N[2] = 3 * x2 - 2 * x3;
-  N[3] = l * (-x2 + x3);
-}
-
 namespace {
 /// One Newton step on d/ds |p - c(s)|^2 / 2 = -(px - X) - (py - w) w' = 0 for the cubic
 /// w = c0 + c1 s + c2 s^2 + c3 s^3 of the element [xa, xa + l], clamped to it; s unchanged

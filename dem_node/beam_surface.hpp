@@ -33,7 +33,13 @@ struct SurfacePoint {
 };
 
 /// The Hermite shape functions on [0, l] at s.
-void HermiteN(double s, double l, double N[4]);
+inline void HermiteN(double s, double l, double N[4]) {
+  const double x = s / l, x2 = x * x, x3 = x2 * x;
+  N[0] = 1 - 3 * x2 + 2 * x3;
+  N[1] = l * (x - 2 * x2 + x3);
+  N[2] = 3 * x2 - 2 * x3;
+  N[3] = l * (-x2 + x3);
+}
 /// Hermite cubics on [0, l] and their first and second derivatives.
 void Hermite(double s, double l, double N[4], double dN[4], double ddN[4]);
 

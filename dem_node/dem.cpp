@@ -41,11 +41,8 @@ struct RollConstant {
 
 /// One thread's scratch of a step (its own cache lines).
 struct alignas(64) DemSystem::Work {
-  double moved = 0;        ///< largest squared displacement of its disks since the list build
-  int cand = 0;            ///< disk–beam candidates of its block (slots from its first disk)
-  int contacts = 0;        ///< disk–beam contacts of its block in the last step
-  double max_overlap = 0;  ///< and their largest overlap
-  std::vector<int> touch;  ///< its disks touching the beam in the last step, increasing
+  double moved = 0;  ///< largest squared displacement of its disks since the list build
+  int cand = 0;      ///< disk–beam candidates of its block (slots from its first disk)
   std::vector<ContactEvent> events;
   std::exception_ptr err;
   std::atomic<int> err_phase{std::numeric_limits<int>::max()};  ///< phase of err, if any
@@ -215,13 +212,10 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
   beam_hist_.assign(n_, 0.0);
   in_contact_.assign(n_, 0);
   beam_touch_.assign(n_, 0);
-  beam_cf_.assign(n_, {0, 0, 0, 0, 0, 1});
-  beam_el_.assign(n_, 0);
-  beam_ld_.assign(n_, {0, 0, 0, 0});
   cand_.resize(n_);  // disk-beam search: per-disk slots and scratch
-  for (auto* v : {&bc_idx_, &bc_el_, &bc_fb_}) v->assign(n_, 0);
+  for (auto* v : {&bc_idx_, &bc_el_, &bc_fb_, &bc_on_}) v->assign(n_, 0);
   for (auto* v : {&bc_s_, &bc_d2_, &bc_dx_, &bc_dy_, &bc_w_, &bc_fx_, &bc_fy_, &bc_ft_, &bc_fn_,
-                  &bc_xi_, &bc_nx_, &bc_ny_})
+                  &bc_xi_, &bc_nx_, &bc_ny_, &bc_ld_[0], &bc_ld_[1], &bc_ld_[2], &bc_ld_[3]})
     v->assign(n_, 0.0);
   threads_ = std::max(1, d.threads);
   work_ = std::make_unique<Work[]>(threads_);
@@ -370,7 +364,7 @@ Eigen::VectorXd DemSystem::CurrentLoad(const BeamKinematics& beam) {
 void DemSystem::ComputeForces(double t, const BeamKinematics* beam, Eigen::VectorXd* load,
                               int* contacts, double* max_overlap) {
   // The forces of the current state, on one thread, without time integration.
-  for (int id = 0; id < threads_; ++id) work_[id].touch.clear(), work_[id].contacts = 0;
+  for (int id = 0; id < threads_; ++id) work_[id].cand = 0;
   if (beam) surf_.Prepare(beam_, *beam);
   if (PairRange(0, nl_.num_pairs())) ReportPairBlowUp(t);
   DiskForces(t, 0, n_, 0, beam != nullptr, false);
@@ -477,11 +471,7 @@ void DemSystem::Finish(int b, int e) {
 void DemSystem::DiskForces(double t, int b, int e, int id, bool beam, bool implicit) {
   Gather(b, e);
   kernel_->walls(*this, t, b, e);
-  Work& w = work_[id];
-  w.touch.clear();
-  w.contacts = 0;
-  w.max_overlap = 0;
-  w.cand = 0;
+  work_[id].cand = 0;
   if (beam) BeamBlock(t, b, e, id, implicit);
 }
 
@@ -514,54 +504,50 @@ void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
   BeamArgs a;
   a.disk = idx;
   a.el = raw.e, a.s = raw.s, a.d2 = raw.d2, a.dx = raw.dx, a.dy = raw.dy;
-  a.c = surf_.coefficients();
+  a.c = surf_.coefficients(), a.gx = beam_.x.data();
   a.vx = q_[0][1].data(), a.vy = q_[1][1].data(), a.w = q_[2][1].data();
   a.r = r_.data(), a.m = m_.data(), a.k0 = beam_k0_.data(), a.eog = beam_eog_.data();
   a.vs = gear_ ? 1.0 / h_ : 1.0, a.dt = h_, a.half_thickness = ht;
   a.mc = mc_;
   a.hist = beam_hist_.data();
-  double* fx = bc_fx_.data() + b;
-  double* fy = bc_fy_.data() + b;
-  double* ft = bc_ft_.data() + b;
-  double* fn = bc_fn_.data() + b;
-  double* xio = bc_xi_.data() + b;
-  double* nx = bc_nx_.data() + b;
-  double* ny = bc_ny_.data() + b;
-  a.fx = fx, a.fy = fy, a.ft = ft, a.fn = fn, a.xi = xio, a.nx = nx, a.ny = ny;
+  a.fx = bc_fx_.data() + b, a.fy = bc_fy_.data() + b, a.ft = bc_ft_.data() + b;
+  a.fn = bc_fn_.data() + b, a.xi = bc_xi_.data() + b;
+  a.nx = bc_nx_.data() + b, a.ny = bc_ny_.data() + b, a.on = bc_on_.data() + b;
+  a.l0 = bc_ld_[0].data() + b, a.l1 = bc_ld_[1].data() + b;
+  a.l2 = bc_ld_[2].data() + b, a.l3 = bc_ld_[3].data() + b;
   kernel_->beam(a, m);
+  // The forces on the disks (zero off contact); the sums for the beam are Tally's.
+  double* __restrict f0 = f_[0].data();
+  double* __restrict f1 = f_[1].data();
+  double* __restrict f2 = f_[2].data();
+  double* __restrict fns = fn_sum_.data();
+  const double* __restrict r = r_.data();
+  const double* __restrict mo = beam_max_overlap_.data();
+  const bool roll = kernel_->roll;
   const double lim = scene_.dem.max_overlap_fraction;
+  int bad = 0;
   for (int k = 0; k < m; ++k) {
-    const double xi = xio[k];
-    if (!(xi > 0)) continue;
     const int i = idx[k];
-    if (xi > r_[i] * lim || xi >= beam_max_overlap_[i])
-      throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " + Num(xi) +
-                               " m (limit " + Num(r_[i] * lim) + " m)");
-    wk.max_overlap = std::max(wk.max_overlap, xi);
-    ++wk.contacts;
-    wk.touch.push_back(i);
-    beam_touch_[i] = 1;
-    f_[0][i] += fx[k];
-    f_[1][i] += fy[k];
-    f_[2][i] -= r_[i] * ft[k];
-    if (kernel_->roll) fn_sum_[i] += std::fabs(fn[k]);
-    // Reaction on the beam: its vertical component as consistent nodal loads (Hermite shape
-    // functions, SPEC §2), summed by Tally; the horizontal one has no beam DOF and goes to
-    // the supports.
-    const int el = raw.e[k];
-    const double s = raw.s[k], xa = beam_.x[el], l = beam_.x[el + 1] - xa;
-    double N[4];
-    HermiteN(s, l, N);
-    beam_el_[i] = el;
-    for (int q = 0; q < 4; ++q) beam_ld_[i][q] = fy[k] * N[q];
-    beam_cf_[i] = {fx[k], fy[k], xa + s + ht * nx[k], raw.w[k] + ht * ny[k], nx[k], ny[k]};
+    f0[i] += a.fx[k];
+    f1[i] += a.fy[k];
+    f2[i] -= r[i] * a.ft[k];
+    if (roll) fns[i] += std::fabs(a.fn[k]);
+    beam_touch_[i] = static_cast<char>(a.on[k]);
+    bad |= a.on[k] & ((a.xi[k] > r[i] * lim) | (a.xi[k] >= mo[i]));
   }
+  if (bad)
+    for (int k = 0; k < m; ++k) {
+      const int i = idx[k];
+      if (a.on[k] && (a.xi[k] > r[i] * lim || a.xi[k] >= mo[i]))
+        throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " +
+                                 Num(a.xi[k]) + " m (limit " + Num(r[i] * lim) + " m)");
+    }
 }
 
 void DemSystem::CompliantBeam(double t) {
   // Every block's candidates in disk order, with their surface points.
   struct C {
-    int disk;
+    int disk, slot;
     const SurfacePoint* sp;
     double xi, xi_dot, vt;
     PairConst pc;
@@ -574,6 +560,7 @@ void DemSystem::CompliantBeam(double t) {
                         bc_dx_.data() + b, bc_dy_.data() + b, bc_w_.data() + b};
     for (int k = 0; k < work_[id].cand; ++k) {
       const int i = bc_idx_[b + k];
+      bc_on_[b + k] = 0;
       if (raw.e[k] < 0) {
         beam_hist_[i] = 0;
         continue;
@@ -589,7 +576,8 @@ void DemSystem::CompliantBeam(double t) {
       // Approach rate and slip: the beam surface moves with (0, w_dot(s)) (SPEC §2, eq. 11).
       const double xi_dot = sp.ny * sp.w_dot - (sp.nx * vx + sp.ny * vy);
       const double vt = (-vx * sp.ny + (vy - sp.w_dot) * sp.nx) - w * r_[i];
-      cs.push_back({i, &sp, xi, xi_dot, vt, PairConst{beam_k0_[i], r_[i], m_[i], beam_eog_[i]}});
+      cs.push_back(
+          {i, b + k, &sp, xi, xi_dot, vt, PairConst{beam_k0_[i], r_[i], m_[i], beam_eog_[i]}});
     }
   }
   const int m = static_cast<int>(cs.size());
@@ -668,19 +656,15 @@ void DemSystem::CompliantBeam(double t) {
       no[a].fn = F[a];  // the solved force (equal to the law at the solved overlap)
     }
   }
-  Work& wk = work_[0];
   for (int a = 0; a < m; ++a) {
     const C& k = cs[a];
-    const int i = k.disk;
+    const int i = k.disk, sl = k.slot;
     const double xi = k.xi - dxi[a];
     if (xi > r_[i] * scene_.dem.max_overlap_fraction || xi >= beam_max_overlap_[i])
       throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " + Num(xi) +
                                " m (limit " + Num(r_[i] * scene_.dem.max_overlap_fraction) + " m)");
-    wk.max_overlap = std::max(wk.max_overlap, xi);
-    if (no[a].fn > 0 || xi > 0) {
-      ++wk.contacts;
-      beam_touch_[i] = 1;
-    }
+    bc_on_[sl] = no[a].fn > 0 || xi > 0;
+    beam_touch_[i] = static_cast<char>(bc_on_[sl]);
     // Tangential force with the solved normal force, explicit (docs/coupling.md).
     const double ft =
         kernel_->tangential(k.pc, mc_, no[a], std::max(xi, 0.0), k.vt, h_, &beam_hist_[i]);
@@ -689,10 +673,9 @@ void DemSystem::CompliantBeam(double t) {
     f_[1][i] += fy;
     f_[2][i] -= r_[i] * ft;
     if (kernel_->roll) fn_sum_[i] += std::fabs(no[a].fn);
-    beam_cf_[i] = {fx, fy, k.sp->cx + ht * k.sp->nx, k.sp->cy + ht * k.sp->ny, k.sp->nx, k.sp->ny};
-    beam_el_[i] = k.sp->element;
-    for (int q = 0; q < 4; ++q) beam_ld_[i][q] = fy * k.sp->N[q];
-    wk.touch.push_back(i);
+    bc_fx_[sl] = fx, bc_fy_[sl] = fy, bc_xi_[sl] = xi;
+    bc_nx_[sl] = k.sp->nx, bc_ny_[sl] = k.sp->ny;
+    for (int q = 0; q < 4; ++q) bc_ld_[q][sl] = fy * k.sp->N[q];
   }
 }
 
@@ -724,16 +707,15 @@ void DemSystem::Tally(Eigen::VectorXd* load, int* contacts, double* max_overlap)
   re.beam_y = 0;
   *contacts = 0;
   *max_overlap = 0;
-  for (int id = 0; id < threads_; ++id) {
-    const Work& w = work_[id];
-    *contacts += w.contacts;
-    *max_overlap = std::max(*max_overlap, w.max_overlap);
-    for (const int i : w.touch) {
-      const int e = beam_el_[i];
-      for (int q = 0; q < 4; ++q) (*load)[2 * e + q] -= beam_ld_[i][q];
-      re.beam_y -= beam_cf_[i][1];
+  for (int id = 0; id < threads_; ++id)
+    for (int sl = part_[id], se = sl + work_[id].cand; sl < se; ++sl) {
+      if (!bc_on_[sl]) continue;
+      ++*contacts;
+      *max_overlap = std::max(*max_overlap, bc_xi_[sl]);
+      const int e = bc_el_[sl];
+      for (int q = 0; q < 4; ++q) (*load)[2 * e + q] -= bc_ld_[q][sl];
+      re.beam_y -= bc_fy_[sl];
     }
-  }
 }
 
 namespace {
@@ -1040,6 +1022,10 @@ void DemSystem::Advance(double t_start, int n) { Run(t_start, n, nullptr, nullpt
 
 std::vector<ContactRecord> DemSystem::Contacts() const {
   std::vector<ContactRecord> out;
+  std::vector<int> slot(n_, -1);  // each disk's disk–beam contact of the last step
+  for (int id = 0; id < threads_; ++id)
+    for (int sl = part_[id], se = sl + work_[id].cand; sl < se; ++sl)
+      if (bc_on_[sl]) slot[bc_idx_[sl]] = sl;
   const double* x = q_[0][0].data();
   const double* y = q_[1][0].data();
   for (int i = 0; i < n_; ++i) {
@@ -1065,9 +1051,11 @@ std::vector<ContactRecord> DemSystem::Contacts() const {
       out.push_back(
           {i, -1 - w, x[i] - r_[i] * nx, y[i] - r_[i] * ny, fx * nx + fy * ny, -fx * ny + fy * nx});
     }
-    if (beam_touch_[i]) {
-      const auto& c = beam_cf_[i];
-      out.push_back({i, -4, c[2], c[3], c[0] * c[4] + c[1] * c[5], -c[0] * c[5] + c[1] * c[4]});
+    if (const int sl = slot[i]; sl >= 0) {
+      const double fx = bc_fx_[sl], fy = bc_fy_[sl], nx = bc_nx_[sl], ny = bc_ny_[sl];
+      const double ht = beam_.half_thickness;
+      out.push_back({i, -4, beam_.x[bc_el_[sl]] + bc_s_[sl] + ht * nx, bc_w_[sl] + ht * ny,
+                     fx * nx + fy * ny, -fx * ny + fy * nx});
     }
   }
   return out;

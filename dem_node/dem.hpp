@@ -170,16 +170,13 @@ class DemSystem {
   BeamSurface surf_;  ///< the beam of the current DEM step
   // Disk–beam law constants per disk (R* = R, m* = m) and where the law ends.
   std::vector<double> beam_k0_, beam_eog_, beam_max_overlap_;
-  // Disk–beam scratch, one slot per disk (a thread's block [b, e) uses slots [b, e)): the
-  // candidates, their raw closest points (RawPoints) and the kernel's outputs (BeamArgs).
-  std::vector<int> bc_idx_, bc_el_, bc_fb_;
+  // Disk–beam slots, one per disk (a thread's block [b, e) uses slots [b, e)), kept until
+  // the next step: the candidates, their raw closest points (RawPoints) and the contacts
+  // (BeamArgs: forces, overlap, normal, whether it touches, nodal loads fy N_q).
+  std::vector<int> bc_idx_, bc_el_, bc_fb_, bc_on_;
   std::vector<double> bc_s_, bc_d2_, bc_dx_, bc_dy_, bc_w_;
   std::vector<double> bc_fx_, bc_fy_, bc_ft_, bc_fn_, bc_xi_, bc_nx_, bc_ny_;
-  // Per disk touching the beam in the last step: element, nodal loads fy N_q, and for
-  // snapshots fx, fy on the disk, contact point, normal.
-  std::vector<int> beam_el_;
-  std::vector<std::array<double, 4>> beam_ld_;
-  std::vector<std::array<double, 6>> beam_cf_;
+  std::array<std::vector<double>, 4> bc_ld_;
   std::vector<SurfacePoint> cand_;  ///< compliant scheme: the candidates' surface points
   std::vector<int> part_, ppart_;   ///< per thread: first disk, first pair (+ the ends)
   std::unique_ptr<Work[]> work_;

@@ -7,6 +7,7 @@
 /// FMA contraction (tests/dem: KernelIsaAgree).
 #include <string>
 
+#include "dem_node/beam_surface.hpp"
 #include "dem_node/contact_models.hpp"
 
 namespace gleb::dem {
@@ -96,15 +97,19 @@ struct BeamArgs {
   // Per candidate: closest point (element -1: none in reach), s, offset and its square.
   const int* el;
   const double *s, *d2, *dx, *dy;
-  const double* c;  ///< the beam's cubics (BeamSurface::coefficients)
+  const double* c;   ///< the beam's cubics (BeamSurface::coefficients)
+  const double* gx;  ///< the beam's node positions
   // Per disk: velocity (scaled by vs), angular velocity, radius, mass, law constants.
   const double *vx, *vy, *w, *r, *m, *k0, *eog;
   double vs, dt, half_thickness;
   ModelConst mc;
   double* hist;  ///< tangential history per disk (in/out; zero where no contact)
   // Out per candidate: force on the disk (x, y), tangential force along t = (-n_y, n_x),
-  // normal force, overlap (0: no contact), unit normal.
+  // normal force, overlap, unit normal, whether it touches, and fy N_q with the shape functions N_q
+  // of its element, the beam taking -fy N_q (forces and loads are zero off contact).
   double *fx, *fy, *ft, *fn, *xi, *nx, *ny;
+  int* on;
+  double *l0, *l1, *l2, *l3;
 };
 using BeamRangeFn = void (*)(const BeamArgs&, int m);
 
@@ -132,6 +137,12 @@ inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
   double* __restrict xio = a.xi;
   double* __restrict nxo = a.nx;
   double* __restrict nyo = a.ny;
+  const double* __restrict gx = a.gx;
+  int* __restrict ono = a.on;
+  double* __restrict l0 = a.l0;
+  double* __restrict l1 = a.l1;
+  double* __restrict l2 = a.l2;
+  double* __restrict l3 = a.l3;
   const double vs = a.vs, dt = a.dt, ht = a.half_thickness;
   const ModelConst mc = a.mc;
 #pragma GCC ivdep
@@ -142,8 +153,8 @@ inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
     const bool pos = d > 0;
     const double dd = pos ? d : 1.0;
     const double nx = pos ? dxp[k] / dd : 0.0, ny = pos ? dyp[k] / dd : 1.0;
-    const double* v = c + 8 * ec + 4;
-    const double wd = v[0] + s * (v[1] + s * (v[2] + s * v[3]));
+    const int q = 8 * ec + 4;  // the rate's cubic (indexed: a pointer here defeats the gather)
+    const double wd = c[q] + s * (c[q + 1] + s * (c[q + 2] + s * c[q + 3]));
     const double ri = r[i];
     const double xi = ht + ri - d;
     const bool touch = (e >= 0) & (xi > 0);
@@ -158,13 +169,22 @@ inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
     const double ft = T::Eval(pc, mc, no, xe, vt, dt, &h);
     hist[i] = touch ? h : 0.0;  // an ended contact drops its history
     const double fn = touch ? no.fn : 0.0, ftt = touch ? ft : 0.0;
+    const double fyk = fn * ny + ftt * nx;
     fxo[k] = fn * nx - ftt * ny;
-    fyo[k] = fn * ny + ftt * nx;
+    fyo[k] = fyk;
     fto[k] = ftt;
     fno[k] = fn;
-    xio[k] = touch ? xi : 0.0;
+    xio[k] = xi;
     nxo[k] = nx;
     nyo[k] = ny;
+    ono[k] = touch;
+    // Consistent nodal loads of the reaction's vertical component (SPEC §2).
+    double sh[4];
+    HermiteN(s, gx[ec + 1] - gx[ec], sh);
+    l0[k] = fyk * sh[0];
+    l1[k] = fyk * sh[1];
+    l2[k] = fyk * sh[2];
+    l3[k] = fyk * sh[3];
   }
 }
 BeamRangeFn SelectBeamRange(const std::string& normal, const std::string& tangential);
