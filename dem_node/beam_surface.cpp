@@ -4,26 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#include "dem_node/beam_lane.hpp"
 #include "dem_node/pair_kernel.hpp"
 
 namespace gleb::dem {
-
-namespace {
-/// One Newton step on d/ds |p - c(s)|^2 / 2 = -(px - X) - (py - w) w' = 0 for the cubic
-/// w = c0 + c1 s + c2 s^2 + c3 s^3 of the element [xa, xa + l], clamped to it; s unchanged
-/// where the distance is not convex (then the search stops there). Branch-free.
-inline double NewtonStep(double c0, double c1, double c2, double c3, double xa, double l, double px,
-                         double py, double s) {
-  const double w = c0 + s * (c1 + s * (c2 + s * c3));
-  const double dw = c1 + s * (2 * c2 + s * 3 * c3);
-  const double ddw = 2 * c2 + s * 6 * c3;
-  const double gs = -(px - xa - s) - (py - w) * dw;
-  const double hs = 1 + dw * dw - (py - w) * ddw;
-  const double t = s - gs / (hs > 0 ? hs : 1.0);
-  const double sn = t < 0 ? 0.0 : t > l ? l : t;
-  return hs > 0 ? sn : s;
-}
-}  // namespace
 
 void Hermite(double s, double l, double N[4], double dN[4], double ddN[4]) {
   HermiteN(s, l, N);
@@ -78,52 +62,68 @@ void PointAt(const BeamGeometry& g, const BeamKinematics& k, double x, SurfacePo
   out->w_dot = wd;
 }
 
-void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
-  g_ = &g;
-  const int ne = g.num_nodes() - 1;
-  c_.resize(8 * static_cast<size_t>(std::max(ne, 0)));
-  wmax_.resize(std::max(ne, 0));
-  top_ = -std::numeric_limits<double>::infinity();
-  // A uniform mesh finds its first element by division instead of a binary search.
-  uniform_l_ = ne > 0 ? (g.x[ne] - g.x[0]) / ne : 0;
-  for (int e = 0; e < ne && uniform_l_ > 0; ++e)
-    if (std::fabs(g.x[e + 1] - g.x[e] - uniform_l_) > 1e-12 * uniform_l_) uniform_l_ = 0;
+namespace {
+// Hermite cubics in powers of s for elements [0, ne): N0 = 1 - 3 s^2/l^2 + 2 s^3/l^3,
+// N1 = s - 2 s^2/l + s^3/l^2, N2 = 3 s^2/l^2 - 2 s^3/l^3, N3 = -s^2/l + s^3/l^2; coefficients
+// 4 per element with stride 8 (raw arrays: the loop vectorizes).
+void Cubics(const double* __restrict x, const double* __restrict q, double* __restrict c, int ne) {
   for (int e = 0; e < ne; ++e) {
-    const double l = g.x[e + 1] - g.x[e], il = 1 / l, il2 = il * il;
-    // Hermite cubics in powers of s: N0 = 1 - 3 s^2/l^2 + 2 s^3/l^3, N1 = s - 2 s^2/l + s^3/l^2,
-    // N2 = 3 s^2/l^2 - 2 s^3/l^3, N3 = -s^2/l + s^3/l^2.
-    for (int r = 0; r < 2; ++r) {
-      const Eigen::VectorXd& q = r == 0 ? k.u : k.v;
-      const double w0 = q[2 * e], t0 = q[2 * e + 1], w1 = q[2 * e + 2], t1 = q[2 * e + 3];
-      double* c = &c_[8 * e + 4 * r];
-      c[0] = w0;
-      c[1] = t0;
-      c[2] = 3 * (w1 - w0) * il2 - (2 * t0 + t1) * il;
-      c[3] = 2 * (w0 - w1) * il2 * il + (t0 + t1) * il2;
-    }
-    // An upper bound of w over the element: the largest Bezier control value of the cubic
-    // (convex hull), w0, w0 + l t0 / 3, w1 - l t1 / 3, w1; a margin covers rounding (it only
-    // serves to skip elements that cannot hold the closest point).
-    const double w0 = k.u[2 * e], t0 = k.u[2 * e + 1], w1 = k.u[2 * e + 2], t1 = k.u[2 * e + 3];
-    const double hi = std::max(std::max(w0, w1), std::max(w0 + l * t0 / 3, w1 - l * t1 / 3));
-    wmax_[e] = hi + 1e-9 * l;
-    top_ = std::max(top_, wmax_[e]);
+    const double l = x[e + 1] - x[e], il = 1 / l, il2 = il * il;
+    const double w0 = q[2 * e], t0 = q[2 * e + 1], w1 = q[2 * e + 2], t1 = q[2 * e + 3];
+    c[8 * e] = w0;
+    c[8 * e + 1] = t0;
+    c[8 * e + 2] = 3 * (w1 - w0) * il2 - (2 * t0 + t1) * il;
+    c[8 * e + 3] = 2 * (w0 - w1) * il2 * il + (t0 + t1) * il2;
   }
+}
+}  // namespace
+
+void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
+  const int ne = g.num_nodes() - 1;
+  if (g_ != &g || static_cast<int>(wmax_.size()) != std::max(ne, 0) ||
+      (ne > 0 && (g.x[0] != x0_ || g.x[ne] != xn_))) {  // a new geometry
+    g_ = &g;
+    x0_ = ne > 0 ? g.x[0] : 0, xn_ = ne > 0 ? g.x[ne] : 0;
+    c_.resize(8 * static_cast<size_t>(std::max(ne, 0)));
+    wmax_.resize(std::max(ne, 0));
+    // A uniform mesh finds its first element by division instead of a binary search.
+    uniform_l_ = ne > 0 ? (g.x[ne] - g.x[0]) / ne : 0;
+    for (int e = 0; e < ne && uniform_l_ > 0; ++e)
+      if (std::fabs(g.x[e + 1] - g.x[e] - uniform_l_) > 1e-12 * uniform_l_) uniform_l_ = 0;
+  }
+  if (ne < 1) {
+    top_ = -std::numeric_limits<double>::infinity();
+    return;
+  }
+  const double* x = g.x.data();
+  Cubics(x, k.u.data(), c_.data(), ne);
+  Cubics(x, k.v.data(), c_.data() + 4, ne);
+  // An upper bound of w over each element: the largest Bezier control value of the cubic
+  // (convex hull), w0, w0 + l t0 / 3, w1 - l t1 / 3, w1; a margin covers rounding (it only
+  // serves to skip elements that cannot hold the closest point).
+  const double* __restrict u = k.u.data();
+  double* __restrict wm = wmax_.data();
+  for (int e = 0; e < ne; ++e) {
+    const double l = x[e + 1] - x[e];
+    const double w0 = u[2 * e], t0 = u[2 * e + 1], w1 = u[2 * e + 2], t1 = u[2 * e + 3];
+    const double hi = std::max(std::max(w0, w1), std::max(w0 + l * t0 / 3, w1 - l * t1 / 3));
+    wm[e] = hi + 1e-9 * l;
+  }
+  double top = wm[0];
+  for (int e = 1; e < ne; ++e) top = std::max(top, wm[e]);
+  top_ = top;
 }
 
 namespace {
 
-// The closest-point Newton of ClosestBatch over candidates [0, m), branch-free and with every
-// load unconditional (indices are computed, not chosen between loads), so that it vectorizes;
+// The closest points of ClosestBatch over candidates [0, m), one BatchLane each (vectorized);
 // built for the generic ISA, AVX2 and AVX-512 like the pair loop (same numbers: no FMA
-// contraction in this file). Out per candidate: the raw point and whether the full search is
-// needed.
+// contraction in this file).
 struct BatchArgs {
   const int* idx;
   const double *px, *py, *r;
-  double r_add, x0, xn, il;
-  int ne;
-  const double *gx, *c, *wm;
+  double r_add;
+  LaneGeometry g;
   RawPoints out;
   int* full;
 };
@@ -133,9 +133,6 @@ inline __attribute__((always_inline)) void BatchNewton(const BatchArgs& a, int m
   const double* __restrict px = a.px;
   const double* __restrict py = a.py;
   const double* __restrict rr = a.r;
-  const double* __restrict gx = a.gx;
-  const double* __restrict cc = a.c;
-  const double* __restrict wm = a.wm;
   int* __restrict eo = a.out.e;
   double* __restrict so = a.out.s;
   double* __restrict d2o = a.out.d2;
@@ -143,46 +140,19 @@ inline __attribute__((always_inline)) void BatchNewton(const BatchArgs& a, int m
   double* __restrict dyo = a.out.dy;
   double* __restrict wo = a.out.w;
   int* __restrict fo = a.full;
-  const int ne = a.ne;
-  const double x0 = a.x0, xn = a.xn, il = a.il, r_add = a.r_add, top = ne - 1;
+  const LaneGeometry g = a.g;
+  const double r_add = a.r_add;
 #pragma GCC ivdep
   for (int k = 0; k < m; ++k) {
     const int i = idx[k];
-    const double p = px[i], q = py[i], reach = rr[i] + r_add;
-    // The element holding p (as upper_bound would pick it), then Newton from the vertical
-    // projection, a fixed three iterations: from that start the error after two is already
-    // far below rounding (quadratic convergence; see Closest).
-    const double f = (p - x0) * il;
-    // (Clamped in double, then in int: a select feeding the conversion does not vectorize.)
-    const int et = static_cast<int>(std::min(std::max(f, -1.0), top));
-    const int e0 = et < 0 ? 0 : et;
-    const int e1 = e0 - ((e0 > 0) & (gx[e0] > p));  // rounding at a node
-    const int e = e1 + ((e1 + 1 < ne) & (gx[e1 + 1] <= p));
-    const double xa = gx[e], l = gx[e + 1] - xa;
-    const double c0 = cc[8 * e], c1 = cc[8 * e + 1], c2 = cc[8 * e + 2], c3 = cc[8 * e + 3];
-    // Written out, not a loop. Two iterations are not enough on a strongly bent beam
-    // (tests/unit/contact_test.cpp: BatchedClosestPointAgreesWithTheFullSearch fails with two).
-    const double s0 = std::clamp(p - xa, 0.0, l);
-    const double s = NewtonStep(
-        c0, c1, c2, c3, xa, l, p, q,
-        NewtonStep(c0, c1, c2, c3, xa, l, p, q, NewtonStep(c0, c1, c2, c3, xa, l, p, q, s0)));
-    const double w = c0 + s * (c1 + s * (c2 + s * c3));
-    const double dx = p - (xa + s), dy = q - w, d2 = dx * dx + dy * dy;
-    // A neighbour element in reach whose bound beats d2 might hold a closer point; a centre
-    // beyond the beam's ends, or a reach longer than an element (more than the two neighbours
-    // in reach), is unusual: all of these go to the full search.
-    const double gl = p - xa, gr = xa + l - p;
-    const double ul = std::max(q - wm[e - (e > 0)], 0.0);
-    const double ur = std::max(q - wm[e + (e + 1 < ne)], 0.0);
-    const bool left = (e > 0) & (p - reach < xa) & (gl * gl + ul * ul < d2);
-    const bool right = (e + 1 < ne) & (p + reach >= xa + l) & (gr * gr + ur * ur < d2);
-    fo[k] = left | right | (p < x0) | (p > xn) | (reach >= l);
-    eo[k] = e;
-    so[k] = s;
-    d2o[k] = d2;
-    dxo[k] = dx;
-    dyo[k] = dy;
-    wo[k] = w;
+    const LanePoint lp = BatchLane(g, px[i], py[i], rr[i] + r_add);
+    fo[k] = lp.full;
+    eo[k] = lp.e;
+    so[k] = lp.s;
+    d2o[k] = lp.d2;
+    dxo[k] = lp.dx;
+    dyo[k] = lp.dy;
+    wo[k] = lp.w;
   }
 }
 void BatchGeneric(const BatchArgs& a, int m) { BatchNewton(a, m); }
@@ -192,6 +162,14 @@ __attribute__((target("avx512f,avx512dq,avx512vl"))) void BatchAvx512(const Batc
 }
 
 }  // namespace
+
+LaneGeometry BeamSurface::lane_geometry() const {
+  const int nn = g_ ? g_->num_nodes() : 0;
+  if (nn < 2) return {nullptr, nullptr, nullptr, 0, 0, 0, 0};
+  const bool u = uniform_l_ > 0;
+  return {g_->x.data(),           c_.data(),     wmax_.data(), g_->x[0], g_->x[nn - 1],
+          u ? 1 / uniform_l_ : 0, u ? nn - 1 : 0};
+}
 
 int BeamSurface::ClosestBatch(const int* idx, int m, const double* px, const double* py,
                               const double* r, double r_add, const RawPoints& out,
@@ -204,9 +182,7 @@ int BeamSurface::ClosestBatch(const int* idx, int m, const double* px, const dou
     return nf;
   }
   // The flags go into `fallback` itself, which is then compacted in place (nf <= k).
-  BatchArgs a{
-      idx,        px,        py,           r,   r_add,   g.x[0], g.x[ne], 1 / uniform_l_, ne,
-      g.x.data(), c_.data(), wmax_.data(), out, fallback};
+  const BatchArgs a{idx, px, py, r, r_add, lane_geometry(), out, fallback};
   static const int isa = DemIsa();
   (isa == 2 ? BatchAvx512 : isa == 1 ? BatchAvx2 : BatchGeneric)(a, m);
   for (int k = 0; k < m; ++k)

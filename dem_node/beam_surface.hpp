@@ -5,6 +5,8 @@
 #include <Eigen/Dense>
 #include <vector>
 
+#include "dem_node/beam_lane.hpp"
+
 namespace gleb::dem {
 
 struct BeamGeometry {
@@ -79,6 +81,9 @@ class BeamSurface {
   double top() const { return top_; }
   /// Per element e: w and its rate as cubics in s, coefficients 8 e + (0..3) and 8 e + (4..7).
   const double* coefficients() const { return c_.data(); }
+  /// The prepared state for BatchLane; ne = 0 unless the mesh is uniform (then every point
+  /// needs the full search).
+  LaneGeometry lane_geometry() const;
   const BeamGeometry& geometry() const { return *g_; }
 
  private:
@@ -86,7 +91,8 @@ class BeamSurface {
   std::vector<double> c_;     ///< per element: 4 coefficients of w, 4 of w_dot
   std::vector<double> wmax_;  ///< per element: an upper bound of w over it
   double top_ = 0;
-  double uniform_l_ = 0;  ///< element length of a uniform mesh, else 0
+  double uniform_l_ = 0;    ///< element length of a uniform mesh, else 0
+  double x0_ = 0, xn_ = 0;  ///< the ends of the geometry uniform_l_ was found for
 };
 
 /// Finds the closest centreline point to (px, py) over the elements within reach of

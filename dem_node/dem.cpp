@@ -51,7 +51,8 @@ struct alignas(64) DemSystem::Work {
 /// One model combination: the disk–disk pair loop, the wall loop and the beam's contact law.
 struct DemSystem::Kernel {
   PairRangeFn range = nullptr;
-  BeamRangeFn beam = nullptr;
+  BeamRangeFn beam = nullptr, beam_contiguous = nullptr;
+  BeamLaneFn beam_lane = nullptr;
   void (*walls)(DemSystem&, double t, int b, int e) = nullptr;
   NormalOut (*normal)(const PairConst&, const ModelConst&, double, double) = nullptr;
   double (*tangential)(const PairConst&, const ModelConst&, const NormalOut&, double, double,
@@ -118,7 +119,9 @@ struct DemSystem::Kernel {
   static std::unique_ptr<Kernel> Make() {
     auto k = std::make_unique<Kernel>();
     k->range = SelectPairRange(N::kName, T::kName, Rl::kOn);
-    k->beam = SelectBeamRange(N::kName, T::kName);
+    k->beam = SelectBeamRange(N::kName, T::kName, false);
+    k->beam_contiguous = SelectBeamRange(N::kName, T::kName, true);
+    k->beam_lane = SelectBeamLane(N::kName, T::kName);
     k->walls = &Walls<N, T, Rl>;
     k->normal = &N::Eval;
     k->tangential = &T::Eval;
@@ -492,30 +495,46 @@ void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
       beam_hist_[i] = 0;  // far above the highest point of the beam
   }
   wk.cand = m;
-  const RawPoints raw{bc_el_.data() + b, bc_s_.data() + b,  bc_d2_.data() + b,
-                      bc_dx_.data() + b, bc_dy_.data() + b, bc_w_.data() + b};
-  int* fb = bc_fb_.data() + b;
-  const int nf = surf_.ClosestBatch(idx, m, x, y, r_.data(), ht, raw, fb);
-  for (int k = 0; k < nf; ++k) {
-    const int i = idx[fb[k]];
-    surf_.ClosestRaw(x[i], y[i], r_[i] + ht, raw, fb[k]);
+  if (m == 0) return;
+  if (implicit) {  // the closest points only, for CompliantBeam
+    const RawPoints raw{bc_el_.data() + b, bc_s_.data() + b,  bc_d2_.data() + b,
+                        bc_dx_.data() + b, bc_dy_.data() + b, bc_w_.data() + b};
+    int* fb = bc_fb_.data() + b;
+    const int nf = surf_.ClosestBatch(idx, m, x, y, r_.data(), ht, raw, fb);
+    for (int k = 0; k < nf; ++k) {
+      const int i = idx[fb[k]];
+      surf_.ClosestRaw(x[i], y[i], r_[i] + ht, raw, fb[k]);
+    }
+    return;
   }
-  if (implicit || m == 0) return;
   BeamArgs a;
-  a.disk = idx;
-  a.el = raw.e, a.s = raw.s, a.d2 = raw.d2, a.dx = raw.dx, a.dy = raw.dy;
-  a.c = surf_.coefficients(), a.gx = beam_.x.data();
-  a.vx = q_[0][1].data(), a.vy = q_[1][1].data(), a.w = q_[2][1].data();
+  // The disks near the beam are usually a run of consecutive indices (the bottom rows).
+  a.disk = idx[m - 1] - idx[0] == m - 1 ? nullptr : idx;
+  a.i0 = idx[0];
+  a.x = x, a.y = y, a.vx = q_[0][1].data(), a.vy = q_[1][1].data(), a.w = q_[2][1].data();
   a.r = r_.data(), a.m = m_.data(), a.k0 = beam_k0_.data(), a.eog = beam_eog_.data();
   a.vs = gear_ ? 1.0 / h_ : 1.0, a.dt = h_, a.half_thickness = ht;
   a.mc = mc_;
+  a.g = surf_.lane_geometry();
   a.hist = beam_hist_.data();
+  a.el = bc_el_.data() + b, a.s = bc_s_.data() + b, a.cw = bc_w_.data() + b;
   a.fx = bc_fx_.data() + b, a.fy = bc_fy_.data() + b, a.ft = bc_ft_.data() + b;
   a.fn = bc_fn_.data() + b, a.xi = bc_xi_.data() + b;
   a.nx = bc_nx_.data() + b, a.ny = bc_ny_.data() + b, a.on = bc_on_.data() + b;
   a.l0 = bc_ld_[0].data() + b, a.l1 = bc_ld_[1].data() + b;
   a.l2 = bc_ld_[2].data() + b, a.l3 = bc_ld_[3].data() + b;
-  kernel_->beam(a, m);
+  a.full = bc_fb_.data() + b;
+  const bool batch = a.g.ne > 0;  // a uniform mesh
+  if (batch) (a.disk ? kernel_->beam : kernel_->beam_contiguous)(a, m);
+  for (int k = 0; k < m; ++k) {
+    if (batch && !a.full[k]) continue;
+    // The full search for this one (a neighbour element may be closer, ...).
+    const int i = idx[k];
+    int el;
+    double s, d2, dx, dy, w;
+    surf_.ClosestRaw(x[i], y[i], r_[i] + ht, RawPoints{&el, &s, &d2, &dx, &dy, &w}, 0);
+    kernel_->beam_lane(a, k, el, s, w, d2, dx, dy);
+  }
   // The forces on the disks (zero off contact); the sums for the beam are Tally's.
   double* __restrict f0 = f_[0].data();
   double* __restrict f1 = f_[1].data();
@@ -704,18 +723,30 @@ void DemSystem::Tally(Eigen::VectorXd* load, int* contacts, double* max_overlap)
   re.left_x = rx[0], re.left_y = ry[0], re.right_x = rx[1], re.right_y = ry[1];
   re.floor_x = rx[2], re.floor_y = ry[2];
   load->setZero(2 * beam_.num_nodes());
-  re.beam_y = 0;
-  *contacts = 0;
-  *max_overlap = 0;
+  // Locals: the compiler cannot tell that the load vector aliases none of the slot arrays.
+  double* __restrict L = load->data();
+  const int* __restrict on = bc_on_.data();
+  const int* __restrict el = bc_el_.data();
+  const double* __restrict xi = bc_xi_.data();
+  const double* __restrict fy = bc_fy_.data();
+  const double* __restrict l0 = bc_ld_[0].data();
+  const double* __restrict l1 = bc_ld_[1].data();
+  const double* __restrict l2 = bc_ld_[2].data();
+  const double* __restrict l3 = bc_ld_[3].data();
+  double beam_y = 0, mo = 0;
+  int c = 0;
   for (int id = 0; id < threads_; ++id)
     for (int sl = part_[id], se = sl + work_[id].cand; sl < se; ++sl) {
-      if (!bc_on_[sl]) continue;
-      ++*contacts;
-      *max_overlap = std::max(*max_overlap, bc_xi_[sl]);
-      const int e = bc_el_[sl];
-      for (int q = 0; q < 4; ++q) (*load)[2 * e + q] -= bc_ld_[q][sl];
-      re.beam_y -= bc_fy_[sl];
+      if (!on[sl]) continue;
+      ++c;
+      mo = std::max(mo, xi[sl]);
+      double* ld = L + 2 * el[sl];
+      ld[0] -= l0[sl], ld[1] -= l1[sl], ld[2] -= l2[sl], ld[3] -= l3[sl];
+      beam_y -= fy[sl];
     }
+  re.beam_y = beam_y;
+  *contacts = c;
+  *max_overlap = mo;
 }
 
 namespace {

@@ -34,21 +34,27 @@ GLEB_PAIR_RANGE(l_l_0, LinearNormal, LinearTangential, false)
 GLEB_PAIR_RANGE(l_l_1, LinearNormal, LinearTangential, true)
 #undef GLEB_PAIR_RANGE
 
-#define GLEB_BEAM_RANGE(NAME, N, T)                                                          \
-  void NAME##_generic(const BeamArgs& a, int m) { BeamRange<N, T>(a, m); }                   \
+#define GLEB_BEAM_RANGE(NAME, N, T, C)                                                       \
+  void NAME##_generic(const BeamArgs& a, int m) { BeamRange<N, T, C>(a, m); }                \
   __attribute__((target("avx2"))) void NAME##_avx2(const BeamArgs& a, int m) {               \
-    BeamRange<N, T>(a, m);                                                                   \
+    BeamRange<N, T, C>(a, m);                                                                \
   }                                                                                          \
   __attribute__((target("avx512f,avx512dq,avx512vl"))) void NAME##_avx512(const BeamArgs& a, \
                                                                           int m) {           \
-    BeamRange<N, T>(a, m);                                                                   \
+    BeamRange<N, T, C>(a, m);                                                                \
   }
-GLEB_BEAM_RANGE(beam_h_n, HertzNormal, NoTangential)
-GLEB_BEAM_RANGE(beam_h_m, HertzNormal, MindlinTangential)
-GLEB_BEAM_RANGE(beam_h_l, HertzNormal, LinearTangential)
-GLEB_BEAM_RANGE(beam_l_n, LinearNormal, NoTangential)
-GLEB_BEAM_RANGE(beam_l_m, LinearNormal, MindlinTangential)
-GLEB_BEAM_RANGE(beam_l_l, LinearNormal, LinearTangential)
+GLEB_BEAM_RANGE(beam_h_n_g, HertzNormal, NoTangential, false)
+GLEB_BEAM_RANGE(beam_h_m_g, HertzNormal, MindlinTangential, false)
+GLEB_BEAM_RANGE(beam_h_l_g, HertzNormal, LinearTangential, false)
+GLEB_BEAM_RANGE(beam_l_n_g, LinearNormal, NoTangential, false)
+GLEB_BEAM_RANGE(beam_l_m_g, LinearNormal, MindlinTangential, false)
+GLEB_BEAM_RANGE(beam_l_l_g, LinearNormal, LinearTangential, false)
+GLEB_BEAM_RANGE(beam_h_n_c, HertzNormal, NoTangential, true)
+GLEB_BEAM_RANGE(beam_h_m_c, HertzNormal, MindlinTangential, true)
+GLEB_BEAM_RANGE(beam_h_l_c, HertzNormal, LinearTangential, true)
+GLEB_BEAM_RANGE(beam_l_n_c, LinearNormal, NoTangential, true)
+GLEB_BEAM_RANGE(beam_l_m_c, LinearNormal, MindlinTangential, true)
+GLEB_BEAM_RANGE(beam_l_l_c, LinearNormal, LinearTangential, true)
 #undef GLEB_BEAM_RANGE
 
 }  // namespace
@@ -84,16 +90,36 @@ PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangen
   return table[nm][tm][roll ? 1 : 0][DemIsa()];
 }
 
-BeamRangeFn SelectBeamRange(const std::string& normal, const std::string& tangential) {
-  static const BeamRangeFn table[2][3][3] = {{{beam_h_n_generic, beam_h_n_avx2, beam_h_n_avx512},
-                                              {beam_h_m_generic, beam_h_m_avx2, beam_h_m_avx512},
-                                              {beam_h_l_generic, beam_h_l_avx2, beam_h_l_avx512}},
-                                             {{beam_l_n_generic, beam_l_n_avx2, beam_l_n_avx512},
-                                              {beam_l_m_generic, beam_l_m_avx2, beam_l_m_avx512},
-                                              {beam_l_l_generic, beam_l_l_avx2, beam_l_l_avx512}}};
+BeamRangeFn SelectBeamRange(const std::string& normal, const std::string& tangential,
+                            bool contiguous) {
+  // Table: [normal][tangential][contiguous][isa].
+  static const BeamRangeFn table[2][3][2][3] = {
+      {{{beam_h_n_g_generic, beam_h_n_g_avx2, beam_h_n_g_avx512},
+        {beam_h_n_c_generic, beam_h_n_c_avx2, beam_h_n_c_avx512}},
+       {{beam_h_m_g_generic, beam_h_m_g_avx2, beam_h_m_g_avx512},
+        {beam_h_m_c_generic, beam_h_m_c_avx2, beam_h_m_c_avx512}},
+       {{beam_h_l_g_generic, beam_h_l_g_avx2, beam_h_l_g_avx512},
+        {beam_h_l_c_generic, beam_h_l_c_avx2, beam_h_l_c_avx512}}},
+      {{{beam_l_n_g_generic, beam_l_n_g_avx2, beam_l_n_g_avx512},
+        {beam_l_n_c_generic, beam_l_n_c_avx2, beam_l_n_c_avx512}},
+       {{beam_l_m_g_generic, beam_l_m_g_avx2, beam_l_m_g_avx512},
+        {beam_l_m_c_generic, beam_l_m_c_avx2, beam_l_m_c_avx512}},
+       {{beam_l_l_g_generic, beam_l_l_g_avx2, beam_l_l_g_avx512},
+        {beam_l_l_c_generic, beam_l_l_c_avx2, beam_l_l_c_avx512}}}};
   const int nm = normal == "linear" ? 1 : 0;
   const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
-  return table[nm][tm][DemIsa()];
+  return table[nm][tm][contiguous ? 1 : 0][DemIsa()];
+}
+
+BeamLaneFn SelectBeamLane(const std::string& normal, const std::string& tangential) {
+  static const BeamLaneFn table[2][3] = {
+      {&BeamLane<HertzNormal, NoTangential>, &BeamLane<HertzNormal, MindlinTangential>,
+       &BeamLane<HertzNormal, LinearTangential>},
+      {&BeamLane<LinearNormal, NoTangential>, &BeamLane<LinearNormal, MindlinTangential>,
+       &BeamLane<LinearNormal, LinearTangential>}};
+  const int nm = normal == "linear" ? 1 : 0;
+  const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
+  return table[nm][tm];
 }
 
 }  // namespace gleb::dem

@@ -89,105 +89,127 @@ inline __attribute__((always_inline)) int PairRange(const PairArgs& a, int begin
 }
 
 /// The disk–beam contacts of a block of candidates (SPEC §2, eq. 11), vectorized like the pair
-/// loop: from each candidate's raw closest point (BeamSurface::ClosestBatch) the normal, the
-/// overlap xi = h/2 + R - d, the approach rate and the slip against the surface moving with
-/// (0, w_dot(s)), and both laws with R* = R and m* = m of the disk (docs/coupling.md).
+/// loop: each candidate's closest point (BatchLane), the normal, the overlap
+/// xi = h/2 + R - d, the approach rate and the slip against the surface moving with
+/// (0, w_dot(s)), both laws with R* = R and m* = m of the disk (docs/coupling.md), and the
+/// consistent nodal loads of the reaction. Candidates whose closest point needs the full
+/// search are flagged and left alone (history untouched); BeamLaneFn then does each of them
+/// from the point BeamSurface::ClosestRaw finds, with the same code.
 struct BeamArgs {
-  const int* disk;  ///< per candidate: the disk
-  // Per candidate: closest point (element -1: none in reach), s, offset and its square.
-  const int* el;
-  const double *s, *d2, *dx, *dy;
-  const double* c;   ///< the beam's cubics (BeamSurface::coefficients)
-  const double* gx;  ///< the beam's node positions
-  // Per disk: velocity (scaled by vs), angular velocity, radius, mass, law constants.
-  const double *vx, *vy, *w, *r, *m, *k0, *eog;
+  const int* disk;  ///< per candidate: the disk; null: disks i0, i0 + 1, ... (contiguous)
+  int i0;
+  // Per disk: position, velocity (scaled by vs), angular velocity, radius, mass, constants.
+  const double *x, *y, *vx, *vy, *w, *r, *m, *k0, *eog;
   double vs, dt, half_thickness;
   ModelConst mc;
+  LaneGeometry g;
   double* hist;  ///< tangential history per disk (in/out; zero where no contact)
-  // Out per candidate: force on the disk (x, y), tangential force along t = (-n_y, n_x),
-  // normal force, overlap, unit normal, whether it touches, and fy N_q with the shape functions N_q
-  // of its element, the beam taking -fy N_q (forces and loads are zero off contact).
-  double *fx, *fy, *ft, *fn, *xi, *nx, *ny;
+  // Out per candidate: element (-1: none in reach), s, centreline height, force on the disk
+  // (x, y), tangential force along t = (-n_y, n_x), normal force, overlap, unit normal,
+  // whether it touches, fy N_q with the shape functions N_q of its element (the beam takes
+  // -fy N_q; forces and loads are zero off contact), and whether the full search must decide.
+  int* el;
+  double *s, *cw, *fx, *fy, *ft, *fn, *xi, *nx, *ny;
   int* on;
   double *l0, *l1, *l2, *l3;
+  int* full;
 };
-using BeamRangeFn = void (*)(const BeamArgs&, int m);
 
+/// One candidate k (disk i) from its closest point: the contact and its outputs.
 template <class N, class T>
+inline __attribute__((always_inline)) void BeamContactLane(
+    const BeamArgs& a, const double* __restrict c, const double* __restrict gx, int k, int i, int e,
+    double s, double cw, double d2, double dx, double dy, bool full, int* __restrict elo,
+    double* __restrict so, double* __restrict cwo, double* __restrict fxo, double* __restrict fyo,
+    double* __restrict fto, double* __restrict fno, double* __restrict xio, double* __restrict nxo,
+    double* __restrict nyo, int* __restrict ono, double* __restrict l0, double* __restrict l1,
+    double* __restrict l2, double* __restrict l3, double* __restrict hist) {
+  const int ec = e + (e < 0);  // a valid element for the loads of a masked lane
+  const double d = std::sqrt(d2);
+  const bool pos = d > 0;
+  const double dd = pos ? d : 1.0;
+  const double nx = pos ? dx / dd : 0.0, ny = pos ? dy / dd : 1.0;
+  const int q = 8 * ec + 4;  // the rate's cubic (indexed: a pointer here defeats the gather)
+  const double wd = c[q] + s * (c[q + 1] + s * (c[q + 2] + s * c[q + 3]));
+  const double ri = a.r[i];
+  const double xi = a.half_thickness + ri - d;
+  const bool touch = (e >= 0) & (xi > 0) & !full;
+  const double ux = a.vx[i] * a.vs, uy = a.vy[i] * a.vs, om = a.w[i] * a.vs;
+  const double xi_dot = ny * wd - (nx * ux + ny * uy);
+  const double vt = (-ux * ny + (uy - wd) * nx) - om * ri;
+  const PairConst pc{a.k0[i], ri, a.m[i], a.eog[i]};
+  // Lanes out of contact evaluate the law at a harmless overlap and are masked below.
+  const double xe = touch ? xi : 1e-3 * ri;
+  const NormalOut no = N::Eval(pc, a.mc, xe, xi_dot);
+  const double h0 = hist[i];
+  double h = h0;
+  const double ft = T::Eval(pc, a.mc, no, xe, vt, a.dt, &h);
+  hist[i] = full ? h0 : touch ? h : 0.0;  // an ended contact drops its history
+  const double fn = touch ? no.fn : 0.0, ftt = touch ? ft : 0.0;
+  const double fyk = fn * ny + ftt * nx;
+  elo[k] = e;
+  so[k] = s;
+  cwo[k] = cw;
+  fxo[k] = fn * nx - ftt * ny;
+  fyo[k] = fyk;
+  fto[k] = ftt;
+  fno[k] = fn;
+  xio[k] = xi;
+  nxo[k] = nx;
+  nyo[k] = ny;
+  ono[k] = touch;
+  // Consistent nodal loads of the reaction's vertical component (SPEC §2).
+  double sh[4];
+  HermiteN(s, gx[ec + 1] - gx[ec], sh);
+  l0[k] = fyk * sh[0];
+  l1[k] = fyk * sh[1];
+  l2[k] = fyk * sh[2];
+  l3[k] = fyk * sh[3];
+}
+
+#define GLEB_BEAM_OUTPUTS \
+  a.el, a.s, a.cw, a.fx, a.fy, a.ft, a.fn, a.xi, a.nx, a.ny, a.on, a.l0, a.l1, a.l2, a.l3, a.hist
+
+/// Candidates [0, m); contiguous: disk k is i0 + k (plain loads instead of gathers).
+template <class N, class T, bool kContiguous>
 inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
   const int* __restrict disk = a.disk;
-  const int* __restrict el = a.el;
-  const double* __restrict sp = a.s;
-  const double* __restrict d2p = a.d2;
-  const double* __restrict dxp = a.dx;
-  const double* __restrict dyp = a.dy;
-  const double* __restrict c = a.c;
-  const double* __restrict vx = a.vx;
-  const double* __restrict vy = a.vy;
-  const double* __restrict w = a.w;
+  const double* __restrict x = a.x;
+  const double* __restrict y = a.y;
   const double* __restrict r = a.r;
-  const double* __restrict mass = a.m;
-  const double* __restrict k0 = a.k0;
-  const double* __restrict eog = a.eog;
-  double* __restrict hist = a.hist;
-  double* __restrict fxo = a.fx;
-  double* __restrict fyo = a.fy;
-  double* __restrict fto = a.ft;
-  double* __restrict fno = a.fn;
-  double* __restrict xio = a.xi;
-  double* __restrict nxo = a.nx;
-  double* __restrict nyo = a.ny;
-  const double* __restrict gx = a.gx;
-  int* __restrict ono = a.on;
-  double* __restrict l0 = a.l0;
-  double* __restrict l1 = a.l1;
-  double* __restrict l2 = a.l2;
-  double* __restrict l3 = a.l3;
-  const double vs = a.vs, dt = a.dt, ht = a.half_thickness;
-  const ModelConst mc = a.mc;
+  const double* __restrict c = a.g.c;
+  const double* __restrict gx = a.g.gx;
+  int* __restrict full = a.full;
+  const LaneGeometry g = a.g;
+  const double ht = a.half_thickness;
+  const int i0 = a.i0;
 #pragma GCC ivdep
   for (int k = 0; k < m; ++k) {
-    const int i = disk[k], e = el[k];
-    const int ec = e + (e < 0);  // a valid element for the loads of a masked lane
-    const double s = sp[k], d = std::sqrt(d2p[k]);
-    const bool pos = d > 0;
-    const double dd = pos ? d : 1.0;
-    const double nx = pos ? dxp[k] / dd : 0.0, ny = pos ? dyp[k] / dd : 1.0;
-    const int q = 8 * ec + 4;  // the rate's cubic (indexed: a pointer here defeats the gather)
-    const double wd = c[q] + s * (c[q + 1] + s * (c[q + 2] + s * c[q + 3]));
-    const double ri = r[i];
-    const double xi = ht + ri - d;
-    const bool touch = (e >= 0) & (xi > 0);
-    const double ux = vx[i] * vs, uy = vy[i] * vs, om = w[i] * vs;
-    const double xi_dot = ny * wd - (nx * ux + ny * uy);
-    const double vt = (-ux * ny + (uy - wd) * nx) - om * ri;
-    const PairConst pc{k0[i], ri, mass[i], eog[i]};
-    // Lanes out of contact evaluate the law at a harmless overlap and are masked below.
-    const double xe = touch ? xi : 1e-3 * ri;
-    const NormalOut no = N::Eval(pc, mc, xe, xi_dot);
-    double h = hist[i];
-    const double ft = T::Eval(pc, mc, no, xe, vt, dt, &h);
-    hist[i] = touch ? h : 0.0;  // an ended contact drops its history
-    const double fn = touch ? no.fn : 0.0, ftt = touch ? ft : 0.0;
-    const double fyk = fn * ny + ftt * nx;
-    fxo[k] = fn * nx - ftt * ny;
-    fyo[k] = fyk;
-    fto[k] = ftt;
-    fno[k] = fn;
-    xio[k] = xi;
-    nxo[k] = nx;
-    nyo[k] = ny;
-    ono[k] = touch;
-    // Consistent nodal loads of the reaction's vertical component (SPEC §2).
-    double sh[4];
-    HermiteN(s, gx[ec + 1] - gx[ec], sh);
-    l0[k] = fyk * sh[0];
-    l1[k] = fyk * sh[1];
-    l2[k] = fyk * sh[2];
-    l3[k] = fyk * sh[3];
+    const int i = kContiguous ? i0 + k : disk[k];
+    const LanePoint lp = BatchLane(g, x[i], y[i], r[i] + ht);
+    full[k] = lp.full;
+    BeamContactLane<N, T>(a, c, gx, k, i, lp.e, lp.s, lp.w, lp.d2, lp.dx, lp.dy, lp.full,
+                          GLEB_BEAM_OUTPUTS);
   }
 }
-BeamRangeFn SelectBeamRange(const std::string& normal, const std::string& tangential);
+using BeamRangeFn = void (*)(const BeamArgs&, int m);
+
+/// Candidate k from a closest point found otherwise (element -1: none in reach).
+template <class N, class T>
+inline void BeamLane(const BeamArgs& a, int k, int e, double s, double cw, double d2, double dx,
+                     double dy) {
+  const int i = a.disk ? a.disk[k] : a.i0 + k;
+  a.full[k] = 0;
+  BeamContactLane<N, T>(a, a.g.c, a.g.gx, k, i, e, s, cw, d2, dx, dy, false, GLEB_BEAM_OUTPUTS);
+}
+using BeamLaneFn = void (*)(const BeamArgs&, int k, int e, double s, double cw, double d2,
+                            double dx, double dy);
+
+/// The contact kernel of a model combination for this machine (contiguous candidates or not),
+/// and the single-candidate version.
+BeamRangeFn SelectBeamRange(const std::string& normal, const std::string& tangential,
+                            bool contiguous);
+BeamLaneFn SelectBeamLane(const std::string& normal, const std::string& tangential);
 
 /// The pair-range function of a model combination for this machine (AVX2 if it has it, or
 /// the generic build; GLEB_DEM_ISA=generic forces the generic one).
