@@ -478,6 +478,38 @@ void DemSystem::DiskForces(double t, int b, int e, int id, bool beam, bool impli
   if (beam) BeamBlock(t, b, e, id, implicit);
 }
 
+template <bool kContiguous>
+int DemSystem::AddBeamForces(const BeamArgs& a, int m) {
+  const int* __restrict idx = a.disk;
+  double* __restrict f0 = f_[0].data();
+  double* __restrict f1 = f_[1].data();
+  double* __restrict f2 = f_[2].data();
+  double* __restrict fns = fn_sum_.data();
+  char* __restrict touch = beam_touch_.data();
+  const double* __restrict r = r_.data();
+  const double* __restrict mo = beam_max_overlap_.data();
+  const double* __restrict fx = a.fx;
+  const double* __restrict fy = a.fy;
+  const double* __restrict ft = a.ft;
+  const double* __restrict fn = a.fn;
+  const double* __restrict xi = a.xi;
+  const int* __restrict on = a.on;
+  const double lim = scene_.dem.max_overlap_fraction;
+  const int i0 = a.i0;
+  int bad = 0;
+#pragma GCC ivdep
+  for (int k = 0; k < m; ++k) {
+    const int i = kContiguous ? i0 + k : idx[k];
+    f0[i] += fx[k];
+    f1[i] += fy[k];
+    f2[i] -= r[i] * ft[k];
+    fns[i] += std::fabs(fn[k]);
+    touch[i] = static_cast<char>(on[k]);
+    bad |= on[k] & ((xi[k] > r[i] * lim) | (xi[k] >= mo[i]));
+  }
+  return bad;
+}
+
 void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
   // The block's candidates (slots [b, e) of the scratch), their closest points in one batch,
   // then both laws in one vectorized batch; only the contacts are written back, per disk.
@@ -535,31 +567,16 @@ void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
     surf_.ClosestRaw(x[i], y[i], r_[i] + ht, RawPoints{&el, &s, &d2, &dx, &dy, &w}, 0);
     kernel_->beam_lane(a, k, el, s, w, d2, dx, dy);
   }
-  // The forces on the disks (zero off contact); the sums for the beam are Tally's.
-  double* __restrict f0 = f_[0].data();
-  double* __restrict f1 = f_[1].data();
-  double* __restrict f2 = f_[2].data();
-  double* __restrict fns = fn_sum_.data();
-  const double* __restrict r = r_.data();
-  const double* __restrict mo = beam_max_overlap_.data();
-  const bool roll = kernel_->roll;
+  // The forces on the disks (zero off contact; |Fn| is summed even without rolling
+  // resistance, which then ignores it); the sums for the beam are Tally's.
+  const int bad = a.disk ? AddBeamForces<false>(a, m) : AddBeamForces<true>(a, m);
   const double lim = scene_.dem.max_overlap_fraction;
-  int bad = 0;
-  for (int k = 0; k < m; ++k) {
-    const int i = idx[k];
-    f0[i] += a.fx[k];
-    f1[i] += a.fy[k];
-    f2[i] -= r[i] * a.ft[k];
-    if (roll) fns[i] += std::fabs(a.fn[k]);
-    beam_touch_[i] = static_cast<char>(a.on[k]);
-    bad |= a.on[k] & ((a.xi[k] > r[i] * lim) | (a.xi[k] >= mo[i]));
-  }
   if (bad)
     for (int k = 0; k < m; ++k) {
       const int i = idx[k];
-      if (a.on[k] && (a.xi[k] > r[i] * lim || a.xi[k] >= mo[i]))
+      if (a.on[k] && (a.xi[k] > r_[i] * lim || a.xi[k] >= beam_max_overlap_[i]))
         throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " +
-                                 Num(a.xi[k]) + " m (limit " + Num(r[i] * lim) + " m)");
+                                 Num(a.xi[k]) + " m (limit " + Num(r_[i] * lim) + " m)");
     }
 }
 
