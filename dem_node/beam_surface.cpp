@@ -65,53 +65,95 @@ void PointAt(const BeamGeometry& g, const BeamKinematics& k, double x, SurfacePo
 namespace {
 // Hermite cubics in powers of s for elements [0, ne): N0 = 1 - 3 s^2/l^2 + 2 s^3/l^3,
 // N1 = s - 2 s^2/l + s^3/l^2, N2 = 3 s^2/l^2 - 2 s^3/l^3, N3 = -s^2/l + s^3/l^2; coefficients
-// 4 per element with stride 8 (raw arrays: the loop vectorizes).
-void Cubics(const double* __restrict x, const double* __restrict q, double* __restrict c, int ne) {
+// 4 per element, `stride` apart.
+void Cubics(const double* __restrict x, const double* __restrict q, double* __restrict c,
+            int stride, int ne) {
   for (int e = 0; e < ne; ++e) {
     const double l = x[e + 1] - x[e], il = 1 / l, il2 = il * il;
     const double w0 = q[2 * e], t0 = q[2 * e + 1], w1 = q[2 * e + 2], t1 = q[2 * e + 3];
-    c[8 * e] = w0;
-    c[8 * e + 1] = t0;
-    c[8 * e + 2] = 3 * (w1 - w0) * il2 - (2 * t0 + t1) * il;
-    c[8 * e + 3] = 2 * (w0 - w1) * il2 * il + (t0 + t1) * il2;
+    double* ce = c + stride * e;
+    ce[0] = w0;
+    ce[1] = t0;
+    ce[2] = 3 * (w1 - w0) * il2 - (2 * t0 + t1) * il;
+    ce[3] = 2 * (w0 - w1) * il2 * il + (t0 + t1) * il2;
   }
 }
 }  // namespace
 
-void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
+void BeamSurface::SetGeometry(const BeamGeometry& g) {
   const int ne = g.num_nodes() - 1;
-  if (g_ != &g || static_cast<int>(wmax_.size()) != std::max(ne, 0) ||
-      (ne > 0 && (g.x[0] != x0_ || g.x[ne] != xn_))) {  // a new geometry
-    g_ = &g;
-    x0_ = ne > 0 ? g.x[0] : 0, xn_ = ne > 0 ? g.x[ne] : 0;
-    c_.resize(8 * static_cast<size_t>(std::max(ne, 0)));
-    wmax_.resize(std::max(ne, 0));
-    // A uniform mesh finds its first element by division instead of a binary search.
-    uniform_l_ = ne > 0 ? (g.x[ne] - g.x[0]) / ne : 0;
-    for (int e = 0; e < ne && uniform_l_ > 0; ++e)
-      if (std::fabs(g.x[e + 1] - g.x[e] - uniform_l_) > 1e-12 * uniform_l_) uniform_l_ = 0;
+  if (g_ == &g && static_cast<int>(wmax_.size()) == std::max(ne, 0) &&
+      (ne <= 0 || (g.x[0] == x0_ && g.x[ne] == xn_)))
+    return;  // the same geometry
+  g_ = &g;
+  x0_ = ne > 0 ? g.x[0] : 0, xn_ = ne > 0 ? g.x[ne] : 0;
+  c_.resize(8 * static_cast<size_t>(std::max(ne, 0)));
+  cu_.resize(4 * static_cast<size_t>(std::max(ne, 0)));
+  wmax_.resize(std::max(ne, 0));
+  // A uniform mesh finds its first element by division instead of a binary search.
+  uniform_l_ = ne > 0 ? (g.x[ne] - g.x[0]) / ne : 0;
+  for (int e = 0; e < ne && uniform_l_ > 0; ++e)
+    if (std::fabs(g.x[e + 1] - g.x[e] - uniform_l_) > 1e-12 * uniform_l_) uniform_l_ = 0;
+}
+
+namespace {
+/// Upper bounds of w over elements [0, ne) into wm, and their maximum: the largest Bezier
+/// control value of each cubic (convex hull), w0, w0 + l t0 / 3, w1 - l t1 / 3, w1, of the
+/// state q, or (q2 not null) of whichever of q and q2 is higher; a margin covers rounding
+/// (the bounds only serve to skip elements that cannot hold the closest point).
+double Bounds(const double* __restrict x, const double* __restrict q, const double* __restrict q2,
+              double* __restrict wm, int ne) {
+  for (int e = 0; e < ne; ++e) {
+    const double l = x[e + 1] - x[e];
+    const double w0 = q[2 * e], t0 = q[2 * e + 1], w1 = q[2 * e + 2], t1 = q[2 * e + 3];
+    double hi = std::max(std::max(w0, w1), std::max(w0 + l * t0 / 3, w1 - l * t1 / 3));
+    if (q2) {
+      const double v0 = q2[2 * e], s0 = q2[2 * e + 1], v1 = q2[2 * e + 2], s1 = q2[2 * e + 3];
+      hi = std::max(hi, std::max(std::max(v0, v1), std::max(v0 + l * s0 / 3, v1 - l * s1 / 3)));
+    }
+    wm[e] = hi + 1e-9 * l;
   }
+  double top = wm[0];
+  for (int e = 1; e < ne; ++e) top = std::max(top, wm[e]);
+  return top;
+}
+}  // namespace
+
+void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
+  SetGeometry(g);
+  const int ne = g.num_nodes() - 1;
   if (ne < 1) {
     top_ = -std::numeric_limits<double>::infinity();
     return;
   }
   const double* x = g.x.data();
-  Cubics(x, k.u.data(), c_.data(), ne);
-  Cubics(x, k.v.data(), c_.data() + 4, ne);
-  // An upper bound of w over each element: the largest Bezier control value of the cubic
-  // (convex hull), w0, w0 + l t0 / 3, w1 - l t1 / 3, w1; a margin covers rounding (it only
-  // serves to skip elements that cannot hold the closest point).
-  const double* __restrict u = k.u.data();
-  double* __restrict wm = wmax_.data();
-  for (int e = 0; e < ne; ++e) {
-    const double l = x[e + 1] - x[e];
-    const double w0 = u[2 * e], t0 = u[2 * e + 1], w1 = u[2 * e + 2], t1 = u[2 * e + 3];
-    const double hi = std::max(std::max(w0, w1), std::max(w0 + l * t0 / 3, w1 - l * t1 / 3));
-    wm[e] = hi + 1e-9 * l;
+  Cubics(x, k.u.data(), c_.data(), 8, ne);
+  Cubics(x, k.v.data(), c_.data() + 4, 8, ne);
+  top_ = Bounds(x, k.u.data(), nullptr, wmax_.data(), ne);
+}
+
+void BeamSurface::PrepareWindow(const BeamGeometry& g, const Eigen::VectorXd& u0,
+                                const Eigen::VectorXd& v, double tau_a, double tau_b) {
+  SetGeometry(g);
+  const int ne = g.num_nodes() - 1;
+  if (ne < 1) {
+    top_ = -std::numeric_limits<double>::infinity();
+    return;
   }
-  double top = wm[0];
-  for (int e = 1; e < ne; ++e) top = std::max(top, wm[e]);
-  top_ = top;
+  const double* x = g.x.data();
+  Cubics(x, u0.data(), cu_.data(), 4, ne);
+  Cubics(x, v.data(), c_.data() + 4, 8, ne);
+  // The control values are linear in tau: the bound of the window is the higher of its ends.
+  const Eigen::VectorXd ua = u0 + tau_a * v, ub = u0 + tau_b * v;
+  top_ = Bounds(x, ua.data(), ub.data(), wmax_.data(), ne);
+}
+
+void BeamSurface::SetTime(double tau) {
+  const int ne = static_cast<int>(wmax_.size());
+  double* __restrict c = c_.data();
+  const double* __restrict cu = cu_.data();
+  for (int e = 0; e < ne; ++e)
+    for (int q = 0; q < 4; ++q) c[8 * e + q] = cu[4 * e + q] + tau * c[8 * e + 4 + q];
 }
 
 namespace {

@@ -63,6 +63,12 @@ struct RawPoints {
 class BeamSurface {
  public:
   void Prepare(const BeamGeometry& g, const BeamKinematics& k);
+  /// For a window in which the beam moves on with constant rates, u(tau) = u0 + tau v for
+  /// tau in [tau_a, tau_b]: the cubics of u0 and of v once (w(tau) is linear in tau), the
+  /// height bounds for the whole window; then SetTime(tau) gives the state at each step.
+  void PrepareWindow(const BeamGeometry& g, const Eigen::VectorXd& u0, const Eigen::VectorXd& v,
+                     double tau_a, double tau_b);
+  void SetTime(double tau);
   /// As ClosestPoint below, for the prepared state.
   bool Closest(double px, double py, double reach, SurfacePoint* out) const;
   /// The same search, into slot k of `out` (element -1 and false if no element is in reach).
@@ -88,7 +94,9 @@ class BeamSurface {
 
  private:
   const BeamGeometry* g_ = nullptr;
+  void SetGeometry(const BeamGeometry& g);
   std::vector<double> c_;     ///< per element: 4 coefficients of w, 4 of w_dot
+  std::vector<double> cu_;    ///< PrepareWindow: per element, the 4 coefficients of u0
   std::vector<double> wmax_;  ///< per element: an upper bound of w over it
   double top_ = 0;
   double uniform_l_ = 0;    ///< element length of a uniform mesh, else 0

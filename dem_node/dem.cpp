@@ -864,16 +864,15 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
     work_[id].err_phase.store(kNone);
     work_[id].events.clear();
   }
-  BeamKinematics k;
   auto prepare = [&](int j) {  // the beam of step j
-    if (!beam) return;
-    if (bw->compliant) {  // the FEM's free prediction at the window's end
-      surf_.Prepare(beam_, bw->free_end);
+    if (!beam || j > 1) {
+      if (beam && !bw->compliant) surf_.SetTime(j * h_);
       return;
     }
-    k.u = bw->start.u + (j * h_) * bw->start.v;  // explicit: the start state carried on
-    k.v = bw->start.v;
-    surf_.Prepare(beam_, k);
+    if (bw->compliant)  // the FEM's free prediction at the window's end, for every step
+      surf_.Prepare(beam_, bw->free_end);
+    else  // explicit: the start state carried on with its rates
+      surf_.PrepareWindow(beam_, bw->start.u, bw->start.v, h_, n * h_), surf_.SetTime(h_);
   };
   Eigen::VectorXd load;
   auto finish_step = [&](int j) {  // the sums of step j (one thread)
