@@ -784,6 +784,9 @@ void GearPredict(double* __restrict q0, double* __restrict q1, double* __restric
 }
 // Returns a sum of 0 * (every position and velocity): not finite iff one of them is. The
 // omp simd reduction lets the loop vectorize (the order of adding zeros does not matter).
+// kPredict: then the next step's predictor on the corrected values, in the same pass (the
+// same operations as GearPredict, so the same numbers, with the arrays streamed once).
+template <bool kPredict>
 double GearCorrect(double* __restrict q0, double* __restrict q1, double* __restrict q2,
                    double* __restrict q3, double* __restrict q4, double* __restrict q5,
                    const double* __restrict f, const double* __restrict im, double s, int b,
@@ -793,13 +796,19 @@ double GearCorrect(double* __restrict q0, double* __restrict q1, double* __restr
   for (int i = b; i < e; ++i) {
     const double corr = f[i] * im[i] * s - q2[i];
     const double r0 = q0[i] + kGear[0] * corr, r1 = q1[i] + kGear[1] * corr;
-    q0[i] = r0;
-    q1[i] = r1;
-    q2[i] += kGear[2] * corr;
-    q3[i] += kGear[3] * corr;
-    q4[i] += kGear[4] * corr;
-    q5[i] += kGear[5] * corr;
+    const double r2 = q2[i] + kGear[2] * corr, r3 = q3[i] + kGear[3] * corr;
+    const double r4 = q4[i] + kGear[4] * corr, r5 = q5[i] + kGear[5] * corr;
     c += r0 * 0.0 + r1 * 0.0;
+    if constexpr (kPredict) {
+      q0[i] = r0 + (r1 + r2 + r3 + r4 + r5);
+      q1[i] = r1 + (2 * r2 + 3 * r3 + 4 * r4 + 5 * r5);
+      q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
+      q3[i] = r3 + (4 * r4 + 10 * r5);
+      q4[i] = r4 + 5 * r5;
+    } else {
+      q0[i] = r0, q1[i] = r1, q2[i] = r2, q3[i] = r3, q4[i] = r4;
+    }
+    q5[i] = r5;
   }
   return c;
 }
@@ -813,17 +822,25 @@ void VerletPredict(double* __restrict q0, double* __restrict q1, const double* _
     q1[i] += h * q2[i];
   }
 }
-double VerletCorrect(const double* __restrict q0, double* __restrict q1, double* __restrict q2,
-                     const double* __restrict q3, const double* __restrict f,
+template <bool kPredict>
+double VerletCorrect(double* __restrict q0, double* __restrict q1, double* __restrict q2,
+                     double* __restrict q3, const double* __restrict f,
                      const double* __restrict im, double h, int b, int e) {
+  const double hh = 0.5 * h * h;
   double c = 0;
 #pragma omp simd reduction(+ : c)
   for (int i = b; i < e; ++i) {
     const double a = f[i] * im[i];
     const double v = q3[i] + 0.5 * h * (q2[i] + a);
-    q1[i] = v;
-    q2[i] = a;
     c += q0[i] * 0.0 + v * 0.0;
+    q2[i] = a;
+    if constexpr (kPredict) {  // as VerletPredict
+      q0[i] += h * v + hh * a;
+      q3[i] = v;
+      q1[i] = v + h * a;
+    } else {
+      q1[i] = v;
+    }
   }
   return c;
 }
@@ -839,17 +856,19 @@ void DemSystem::Predict(int b, int e) {
   }
 }
 
-int DemSystem::Correct(int b, int e) {
+int DemSystem::Correct(int b, int e, bool predict) {
   double chk = 0;
   for (int d = 0; d < 3; ++d) {
     auto& q = q_[d];
     const double* im = d == 2 ? iI_.data() : im_.data();
+    double* a[6] = {q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data(), q[5].data()};
+    const double* f = f_[d].data();
     if (gear_)
-      chk += GearCorrect(q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data(),
-                         q[5].data(), f_[d].data(), im, 0.5 * h_ * h_, b, e);
+      chk += (predict ? GearCorrect<true> : GearCorrect<false>)(a[0], a[1], a[2], a[3], a[4], a[5],
+                                                                f, im, 0.5 * h_ * h_, b, e);
     else
-      chk += VerletCorrect(q[0].data(), q[1].data(), q[2].data(), q[3].data(), f_[d].data(), im, h_,
-                           b, e);
+      chk += (predict ? VerletCorrect<true> : VerletCorrect<false>)(a[0], a[1], a[2], a[3], f, im,
+                                                                    h_, b, e);
   }
   return std::isfinite(chk) ? 0 : 1;
 }
@@ -916,7 +935,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
     for (int j = 1; j <= n; ++j) {
       const double t = t_start + j * h_;
       guard([&] {
-        Predict(part_[id], part_[id + 1]);
+        if (j == 1) Predict(part_[id], part_[id + 1]);  // later: with the previous correction
         me.moved = nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), n_, part_[id], part_[id + 1]);
       });
       if (sync()) return;
@@ -943,7 +962,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
         guard([&] {
           DiskForces(t, b, e, id, beam, false);
           Finish(b, e);
-          if (Correct(b, e)) ReportNonFinite(t, b, e);
+          if (Correct(b, e, j < n)) ReportNonFinite(t, b, e);
           if (beam) TouchEvents(t, b, e, id);
         });
       } else {  // the contacts are coupled through the compliance: one thread solves them
@@ -953,7 +972,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
         if (sync()) return;
         guard([&] {
           Finish(b, e);
-          if (Correct(b, e)) ReportNonFinite(t, b, e);
+          if (Correct(b, e, j < n)) ReportNonFinite(t, b, e);
           TouchEvents(t, b, e, id);
         });
       }

@@ -132,7 +132,9 @@ class DemSystem {
   int AddBeamForces(const BeamArgs& a, int m);
   void CompliantBeam(double t);  ///< the disk–beam contacts against the FEM's compliance
   void Finish(int b, int e);     ///< gravity, rolling resistance
-  int Correct(int b, int e);     ///< nonzero iff some position or velocity is not finite
+  /// Nonzero iff some position or velocity is not finite; predict: then the next step's
+  /// predictor in the same pass (Run: for every step of a window but the last).
+  int Correct(int b, int e, bool predict);
   void TouchEvents(double t, int b, int e, int id);
   /// The step's reactions, nodal load on the beam, beam contacts and largest overlap, summed
   /// from the per-disk outputs in disk order (the same numbers for any thread count).
