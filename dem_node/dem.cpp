@@ -50,7 +50,7 @@ struct alignas(64) DemSystem::Work {
 
 /// One model combination: the disk–disk pair loop, the wall loop and the beam's contact law.
 struct DemSystem::Kernel {
-  PairRangeFn range = nullptr;
+  PairRangeFn range = nullptr, range_uniform = nullptr;
   BeamRangeFn beam = nullptr, beam_contiguous = nullptr;
   BeamLaneFn beam_lane = nullptr;
   void (*walls)(DemSystem&, double t, int b, int e) = nullptr;
@@ -118,7 +118,8 @@ struct DemSystem::Kernel {
   template <class N, class T, class Rl>
   static std::unique_ptr<Kernel> Make() {
     auto k = std::make_unique<Kernel>();
-    k->range = SelectPairRange(N::kName, T::kName, Rl::kOn);
+    k->range = SelectPairRange(N::kName, T::kName, Rl::kOn, false);
+    k->range_uniform = SelectPairRange(N::kName, T::kName, Rl::kOn, true);
     k->beam = SelectBeamRange(N::kName, T::kName, false);
     k->beam_contiguous = SelectBeamRange(N::kName, T::kName, true);
     k->beam_lane = SelectBeamLane(N::kName, T::kName);
@@ -197,6 +198,12 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
     rmin = std::min(rmin, s.radius);
   }
   skin_ = d.skin > 0 ? d.skin : 0.3 * rmin;
+  // Every disk alike (the paper's monodisperse layers): one set of pair constants for all
+  // pairs, no per-pair arrays to stream through in the contact loop.
+  uniform_ = true;
+  for (int i = 1; i < n_ && uniform_; ++i)
+    uniform_ = r_[i] == r_[0] && m_[i] == m_[0] && thick_[i] == thick_[0] && a_[i] == a_[0] &&
+               b_[i] == b_[0];
   {
     const double nu = scene.beam.poisson_ratio, E = scene.beam.youngs_modulus;
     const double ab = (1 - nu * nu) / E, bb = (2 - nu) / (E / (2 * (1 + nu)));
@@ -317,6 +324,13 @@ void DemSystem::PlaceInitial(const BeamKinematics& beam0) {
     }
 }
 
+DemSystem::PairConsts DemSystem::PairConstants(int i, int j) const {
+  const double es = 1.0 / (a_[i] + a_[j]);
+  return {r_[i] + r_[j], scene_.dem.max_overlap_fraction * std::min(r_[i], r_[j]),
+          PairConst{M_PI * 0.5 * (thick_[i] + thick_[j]) * es, r_[i] * r_[j] / (r_[i] + r_[j]),
+                    m_[i] * m_[j] / (m_[i] + m_[j]), (b_[i] + b_[j]) * es}};
+}
+
 void DemSystem::MaybeRebuild(int known) {
   if (n_ == 0) return;
   if (known == 0 || (known < 0 && !nl_.NeedsRebuild(q_[0][0].data(), q_[1][0].data(), n_))) return;
@@ -339,18 +353,12 @@ void DemSystem::MaybeRebuild(int known) {
   }
   const size_t np = nl_.j_.size();
   for (auto* v : {&nl_.rsum_, &nl_.xlim_, &nl_.k0_, &nl_.rstar_, &nl_.mstar_, &nl_.eog_})
-    v->resize(np);
-  const double lim = scene_.dem.max_overlap_fraction;
-  for (int i = 0; i < n_; ++i)
+    v->resize(uniform_ ? 0 : np);
+  for (int i = 0; i < n_ && !uniform_; ++i)
     for (int k = nl_.start_[i]; k < nl_.start_[i + 1]; ++k) {
-      const int j = nl_.j_[k];
-      const double es = 1.0 / (a_[i] + a_[j]);
-      nl_.rsum_[k] = r_[i] + r_[j];
-      nl_.xlim_[k] = lim * std::min(r_[i], r_[j]);
-      nl_.k0_[k] = M_PI * 0.5 * (thick_[i] + thick_[j]) * es;
-      nl_.rstar_[k] = r_[i] * r_[j] / (r_[i] + r_[j]);
-      nl_.mstar_[k] = m_[i] * m_[j] / (m_[i] + m_[j]);
-      nl_.eog_[k] = (b_[i] + b_[j]) * es;
+      const PairConsts c = PairConstants(i, nl_.j_[k]);
+      nl_.rsum_[k] = c.rsum, nl_.xlim_[k] = c.xlim, nl_.k0_[k] = c.pc.k0;
+      nl_.rstar_[k] = c.pc.rstar, nl_.mstar_[k] = c.pc.mstar, nl_.eog_[k] = c.pc.e_over_g;
     }
   for (auto* v : {&pfx_, &pfy_, &pft_, &pfn_}) v->assign(np, 0.0);
   Partition();
@@ -394,13 +402,17 @@ int DemSystem::PairRange(int kb, int ke) {
   a.rstar = nl.rstar_.data();
   a.mstar = nl.mstar_.data();
   a.eog = nl.eog_.data();
+  if (uniform_ && n_ > 0) {
+    const PairConsts c = PairConstants(0, 0);
+    a.u_rsum = c.rsum, a.u_xlim = c.xlim, a.u_pc = c.pc;
+  }
   a.mc = mc_;
   a.hist = nl.hist_.data();
   a.fx = pfx_.data();
   a.fy = pfy_.data();
   a.ft = pft_.data();
   a.fn = pfn_.data();
-  return kernel_->range(a, kb, ke);
+  return (uniform_ ? kernel_->range_uniform : kernel_->range)(a, kb, ke);
 }
 
 void DemSystem::ReportPairBlowUp(double t) const {
@@ -408,8 +420,9 @@ void DemSystem::ReportPairBlowUp(double t) const {
   for (int k = 0; k < nl_.num_pairs(); ++k) {
     const int i = nl_.i_[k], j = nl_.j_[k];
     const double dx = q_[0][0][i] - q_[0][0][j], dy = q_[1][0][i] - q_[1][0][j];
-    const double xi = nl_.rsum_[k] - std::sqrt(dx * dx + dy * dy);
-    if (xi > nl_.xlim_[k])
+    const PairConsts c = PairConstants(i, j);
+    const double xi = c.rsum - std::sqrt(dx * dx + dy * dy);
+    if (xi > c.xlim)
       throw std::runtime_error("blow-up: disks " + std::to_string(i) + " and " + std::to_string(j) +
                                " overlap by " + Num(xi) + " m at t = " + Num(t) + " s (limit " +
                                Num(lim) + " of the radius)");
@@ -824,8 +837,8 @@ void VerletPredict(double* __restrict q0, double* __restrict q1, const double* _
 }
 template <bool kPredict>
 double VerletCorrect(double* __restrict q0, double* __restrict q1, double* __restrict q2,
-                     double* __restrict q3, const double* __restrict f,
-                     const double* __restrict im, double h, int b, int e) {
+                     double* __restrict q3, const double* __restrict f, const double* __restrict im,
+                     double h, int b, int e) {
   const double hh = 0.5 * h * h;
   double c = 0;
 #pragma omp simd reduction(+ : c)

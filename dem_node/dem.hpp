@@ -143,6 +143,12 @@ class DemSystem {
   [[noreturn]] void ReportNonFinite(double t, int b, int e) const;
   /// Rebuilds the neighbour list if needed: known = 1 rebuild, 0 do not, -1 check here.
   void MaybeRebuild(int known = -1);
+  /// r_i + r_j, the overlap limit and the law constants of disks i and j.
+  struct PairConsts {
+    double rsum, xlim;
+    PairConst pc;
+  };
+  PairConsts PairConstants(int i, int j) const;
   /// Blocks of disks and of pairs per thread, balanced by an estimate of their cost.
   void Partition();
   void CheckEnergy(double t);
@@ -156,6 +162,7 @@ class DemSystem {
   double g_;
   ModelConst mc_;
   double skin_;
+  bool uniform_ = false;  ///< every disk alike: one set of pair constants
   // Per disk.
   std::vector<double> r_, m_, im_, iI_, thick_, a_ /* (1-nu^2)/E */, b_ /* (2-nu)/G */;
   // q_[d][k][i]: DOF d (x, y, phi), derivative k: Verlet k = 0 value, 1 rate, 2 acceleration;

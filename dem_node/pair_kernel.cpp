@@ -11,27 +11,30 @@ namespace {
 
 // Each combination twice: for the baseline ISA and for AVX2 (target attribute: the law code is
 // inlined into each, so no AVX2 instruction leaks into code the generic path calls).
-#define GLEB_PAIR_RANGE(NAME, N, T, R)                                                             \
-  int NAME##_generic(const PairArgs& a, int b, int e) { return PairRange<N, T, R>(a, b, e); }      \
+#define GLEB_PAIR_RANGE(NAME, N, T, R, U)                                                          \
+  int NAME##_generic(const PairArgs& a, int b, int e) { return PairRange<N, T, R, U>(a, b, e); }   \
   __attribute__((target("avx2"))) int NAME##_avx2(const PairArgs& a, int b, int e) {               \
-    return PairRange<N, T, R>(a, b, e);                                                            \
+    return PairRange<N, T, R, U>(a, b, e);                                                         \
   }                                                                                                \
   __attribute__((target("avx512f,avx512dq,avx512vl"))) int NAME##_avx512(const PairArgs& a, int b, \
                                                                          int e) {                  \
-    return PairRange<N, T, R>(a, b, e);                                                            \
+    return PairRange<N, T, R, U>(a, b, e);                                                         \
   }
-GLEB_PAIR_RANGE(h_n_0, HertzNormal, NoTangential, false)
-GLEB_PAIR_RANGE(h_n_1, HertzNormal, NoTangential, true)
-GLEB_PAIR_RANGE(h_m_0, HertzNormal, MindlinTangential, false)
-GLEB_PAIR_RANGE(h_m_1, HertzNormal, MindlinTangential, true)
-GLEB_PAIR_RANGE(h_l_0, HertzNormal, LinearTangential, false)
-GLEB_PAIR_RANGE(h_l_1, HertzNormal, LinearTangential, true)
-GLEB_PAIR_RANGE(l_n_0, LinearNormal, NoTangential, false)
-GLEB_PAIR_RANGE(l_n_1, LinearNormal, NoTangential, true)
-GLEB_PAIR_RANGE(l_m_0, LinearNormal, MindlinTangential, false)
-GLEB_PAIR_RANGE(l_m_1, LinearNormal, MindlinTangential, true)
-GLEB_PAIR_RANGE(l_l_0, LinearNormal, LinearTangential, false)
-GLEB_PAIR_RANGE(l_l_1, LinearNormal, LinearTangential, true)
+#define GLEB_PAIR_RANGES(NAME, N, T, R) \
+  GLEB_PAIR_RANGE(NAME##_p, N, T, R, false) GLEB_PAIR_RANGE(NAME##_u, N, T, R, true)
+GLEB_PAIR_RANGES(h_n_0, HertzNormal, NoTangential, false)
+GLEB_PAIR_RANGES(h_n_1, HertzNormal, NoTangential, true)
+GLEB_PAIR_RANGES(h_m_0, HertzNormal, MindlinTangential, false)
+GLEB_PAIR_RANGES(h_m_1, HertzNormal, MindlinTangential, true)
+GLEB_PAIR_RANGES(h_l_0, HertzNormal, LinearTangential, false)
+GLEB_PAIR_RANGES(h_l_1, HertzNormal, LinearTangential, true)
+GLEB_PAIR_RANGES(l_n_0, LinearNormal, NoTangential, false)
+GLEB_PAIR_RANGES(l_n_1, LinearNormal, NoTangential, true)
+GLEB_PAIR_RANGES(l_m_0, LinearNormal, MindlinTangential, false)
+GLEB_PAIR_RANGES(l_m_1, LinearNormal, MindlinTangential, true)
+GLEB_PAIR_RANGES(l_l_0, LinearNormal, LinearTangential, false)
+GLEB_PAIR_RANGES(l_l_1, LinearNormal, LinearTangential, true)
+#undef GLEB_PAIR_RANGES
 #undef GLEB_PAIR_RANGE
 
 #define GLEB_BEAM_RANGE(NAME, N, T, C)                                                       \
@@ -76,18 +79,24 @@ const char* PairRangeIsa() {
   return names[DemIsa()];
 }
 
-PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll) {
-  // Table: [normal][tangential][roll][isa].
-  static const PairRangeFn table[2][3][2][3] = {
-      {{{h_n_0_generic, h_n_0_avx2, h_n_0_avx512}, {h_n_1_generic, h_n_1_avx2, h_n_1_avx512}},
-       {{h_m_0_generic, h_m_0_avx2, h_m_0_avx512}, {h_m_1_generic, h_m_1_avx2, h_m_1_avx512}},
-       {{h_l_0_generic, h_l_0_avx2, h_l_0_avx512}, {h_l_1_generic, h_l_1_avx2, h_l_1_avx512}}},
-      {{{l_n_0_generic, l_n_0_avx2, l_n_0_avx512}, {l_n_1_generic, l_n_1_avx2, l_n_1_avx512}},
-       {{l_m_0_generic, l_m_0_avx2, l_m_0_avx512}, {l_m_1_generic, l_m_1_avx2, l_m_1_avx512}},
-       {{l_l_0_generic, l_l_0_avx2, l_l_0_avx512}, {l_l_1_generic, l_l_1_avx2, l_l_1_avx512}}}};
+PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll,
+                            bool uniform) {
+#define GLEB_ISAS(NAME) \
+  { NAME##_generic, NAME##_avx2, NAME##_avx512 }
+#define GLEB_KINDS(NAME) \
+  { GLEB_ISAS(NAME##_p), GLEB_ISAS(NAME##_u) }
+  // Table: [normal][tangential][roll][uniform][isa].
+  static const PairRangeFn table[2][3][2][2][3] = {{{GLEB_KINDS(h_n_0), GLEB_KINDS(h_n_1)},
+                                                    {GLEB_KINDS(h_m_0), GLEB_KINDS(h_m_1)},
+                                                    {GLEB_KINDS(h_l_0), GLEB_KINDS(h_l_1)}},
+                                                   {{GLEB_KINDS(l_n_0), GLEB_KINDS(l_n_1)},
+                                                    {GLEB_KINDS(l_m_0), GLEB_KINDS(l_m_1)},
+                                                    {GLEB_KINDS(l_l_0), GLEB_KINDS(l_l_1)}}};
+#undef GLEB_KINDS
+#undef GLEB_ISAS
   const int nm = normal == "linear" ? 1 : 0;
   const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
-  return table[nm][tm][roll ? 1 : 0][DemIsa()];
+  return table[nm][tm][roll ? 1 : 0][uniform ? 1 : 0][DemIsa()];
 }
 
 BeamRangeFn SelectBeamRange(const std::string& normal, const std::string& tangential,

@@ -20,8 +20,11 @@ struct PairArgs {
   const double *x, *y, *vx, *vy, *w, *r;
   double vs;  ///< velocity scale (1/h for Gear's scaled derivatives, else 1)
   double dt;
-  // Per pair (from the neighbour-list build): r_i + r_j, the overlap limit, law constants.
+  // Per pair (from the neighbour-list build): r_i + r_j, the overlap limit, law constants;
+  // or, where every disk is alike (kUniform), the same for all pairs.
   const double *rsum, *xlim, *k0, *rstar, *mstar, *eog;
+  double u_rsum, u_xlim;
+  PairConst u_pc;
   ModelConst mc;
   double* hist;  ///< tangential history per pair (in/out)
   // Out, per pair: force on i (x, y), tangential force along t = (-n_y, n_x), |Fn|.
@@ -32,7 +35,7 @@ struct PairArgs {
 /// caller then finds it and reports the blow-up).
 using PairRangeFn = int (*)(const PairArgs&, int begin, int end);
 
-template <class N, class T, bool kRoll>
+template <class N, class T, bool kRoll, bool kUniform>
 inline __attribute__((always_inline)) int PairRange(const PairArgs& a, int begin, int end) {
   // Local restrict pointers: the outputs alias none of the inputs.
   const int* __restrict pi = a.pi;
@@ -62,16 +65,16 @@ inline __attribute__((always_inline)) int PairRange(const PairArgs& a, int begin
 #pragma GCC ivdep
   for (int k = begin; k < end; ++k) {
     const int i = pi[k], j = pj[k];
-    const double dx = x[i] - x[j], dy = y[i] - y[j], rs = rsum[k];
+    const double dx = x[i] - x[j], dy = y[i] - y[j], rs = kUniform ? a.u_rsum : rsum[k];
     const double d2 = dx * dx + dy * dy;
     const bool touch = d2 < rs * rs;
     const double d = std::sqrt(touch ? d2 : rs * rs);
     const double id = 1.0 / d;
     const double nx = dx * id, ny = dy * id;
-    const PairConst pc{k0[k], rstar[k], mstar[k], eog[k]};
+    const PairConst pc = kUniform ? a.u_pc : PairConst{k0[k], rstar[k], mstar[k], eog[k]};
     // Lanes out of contact evaluate the law at a harmless overlap and are masked below.
     const double xi = touch ? rs - d : 1e-3 * pc.rstar;
-    bad |= touch & (xi > xlim[k]);
+    bad |= touch & (xi > (kUniform ? a.u_xlim : xlim[k]));
     const double rvx = (vx[i] - vx[j]) * vs, rvy = (vy[i] - vy[j]) * vs;
     const double xi_dot = -(rvx * nx + rvy * ny);
     const double vt = (-rvx * ny + rvy * nx) - (w[i] * r[i] + w[j] * r[j]) * vs;
@@ -213,7 +216,9 @@ BeamLaneFn SelectBeamLane(const std::string& normal, const std::string& tangenti
 
 /// The pair-range function of a model combination for this machine (AVX2 if it has it, or
 /// the generic build; GLEB_DEM_ISA=generic forces the generic one).
-PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll);
+/// uniform: every disk alike, the pair constants are PairArgs::u_* (no per-pair arrays).
+PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll,
+                            bool uniform);
 /// The instruction set the DEM kernels use: 0 generic x86-64, 1 AVX2, 2 AVX-512 (the best the
 /// CPU has, or lower if GLEB_DEM_ISA = generic | avx2 says so).
 int DemIsa();
