@@ -763,17 +763,26 @@ void DemSystem::Tally(Eigen::VectorXd* load, int* contacts, double* max_overlap)
   const double* __restrict l1 = bc_ld_[1].data();
   const double* __restrict l2 = bc_ld_[2].data();
   const double* __restrict l3 = bc_ld_[3].data();
-  double beam_y = 0, mo = 0;
-  int c = 0;
+  // A run of contacts on one element (consecutive disks of a row) is summed in registers
+  // and added to the element's DOFs once: no chain through memory from contact to contact.
+  double beam_y = 0, mo = 0, acc[4] = {0, 0, 0, 0};
+  int c = 0, cur = -1;
   for (int id = 0; id < threads_; ++id)
     for (int sl = part_[id], se = sl + work_[id].cand; sl < se; ++sl) {
       if (!on[sl]) continue;
       ++c;
       mo = std::max(mo, xi[sl]);
-      double* ld = L + 2 * el[sl];
-      ld[0] -= l0[sl], ld[1] -= l1[sl], ld[2] -= l2[sl], ld[3] -= l3[sl];
+      if (el[sl] != cur) {
+        if (cur >= 0)
+          for (int q = 0; q < 4; ++q) L[2 * cur + q] -= acc[q];
+        cur = el[sl];
+        acc[0] = acc[1] = acc[2] = acc[3] = 0;
+      }
+      acc[0] += l0[sl], acc[1] += l1[sl], acc[2] += l2[sl], acc[3] += l3[sl];
       beam_y -= fy[sl];
     }
+  if (cur >= 0)
+    for (int q = 0; q < 4; ++q) L[2 * cur + q] -= acc[q];
   re.beam_y = beam_y;
   *contacts = c;
   *max_overlap = mo;

@@ -121,8 +121,8 @@ struct BeamArgs {
 /// One candidate k (disk i) from its closest point: the contact and its outputs.
 template <class N, class T>
 inline __attribute__((always_inline)) void BeamContactLane(
-    const BeamArgs& a, const double* __restrict c, const double* __restrict gx, int k, int i, int e,
-    double s, double cw, double d2, double dx, double dy, bool full, int* __restrict elo,
+    const BeamArgs& a, const double* __restrict c, int k, int i, int e, double l, double s,
+    double cw, double d2, double dx, double dy, bool full, int* __restrict elo,
     double* __restrict so, double* __restrict cwo, double* __restrict fxo, double* __restrict fyo,
     double* __restrict fto, double* __restrict fno, double* __restrict xio, double* __restrict nxo,
     double* __restrict nyo, int* __restrict ono, double* __restrict l0, double* __restrict l1,
@@ -130,8 +130,8 @@ inline __attribute__((always_inline)) void BeamContactLane(
   const int ec = e + (e < 0);  // a valid element for the loads of a masked lane
   const double d = std::sqrt(d2);
   const bool pos = d > 0;
-  const double dd = pos ? d : 1.0;
-  const double nx = pos ? dx / dd : 0.0, ny = pos ? dy / dd : 1.0;
+  const double id = 1.0 / (pos ? d : 1.0);
+  const double nx = pos ? dx * id : 0.0, ny = pos ? dy * id : 1.0;
   const int q = 8 * ec + 4;  // the rate's cubic (indexed: a pointer here defeats the gather)
   const double wd = c[q] + s * (c[q + 1] + s * (c[q + 2] + s * c[q + 3]));
   const double ri = a.r[i];
@@ -163,7 +163,7 @@ inline __attribute__((always_inline)) void BeamContactLane(
   ono[k] = touch;
   // Consistent nodal loads of the reaction's vertical component (SPEC §2).
   double sh[4];
-  HermiteN(s, gx[ec + 1] - gx[ec], sh);
+  HermiteN(s, l, sh);
   l0[k] = fyk * sh[0];
   l1[k] = fyk * sh[1];
   l2[k] = fyk * sh[2];
@@ -181,7 +181,6 @@ inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
   const double* __restrict y = a.y;
   const double* __restrict r = a.r;
   const double* __restrict c = a.g.c;
-  const double* __restrict gx = a.g.gx;
   int* __restrict full = a.full;
   const LaneGeometry g = a.g;
   const double ht = a.half_thickness;
@@ -191,7 +190,7 @@ inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
     const int i = kContiguous ? i0 + k : disk[k];
     const LanePoint lp = BatchLane(g, x[i], y[i], r[i] + ht);
     full[k] = lp.full;
-    BeamContactLane<N, T>(a, c, gx, k, i, lp.e, lp.s, lp.w, lp.d2, lp.dx, lp.dy, lp.full,
+    BeamContactLane<N, T>(a, c, k, i, lp.e, lp.l, lp.s, lp.w, lp.d2, lp.dx, lp.dy, lp.full,
                           GLEB_BEAM_OUTPUTS);
   }
 }
@@ -203,7 +202,9 @@ inline void BeamLane(const BeamArgs& a, int k, int e, double s, double cw, doubl
                      double dy) {
   const int i = a.disk ? a.disk[k] : a.i0 + k;
   a.full[k] = 0;
-  BeamContactLane<N, T>(a, a.g.c, a.g.gx, k, i, e, s, cw, d2, dx, dy, false, GLEB_BEAM_OUTPUTS);
+  const int ec = e + (e < 0);
+  BeamContactLane<N, T>(a, a.g.c, k, i, e, a.g.gx[ec + 1] - a.g.gx[ec], s, cw, d2, dx, dy, false,
+                        GLEB_BEAM_OUTPUTS);
 }
 using BeamLaneFn = void (*)(const BeamArgs&, int k, int e, double s, double cw, double d2,
                             double dx, double dy);
