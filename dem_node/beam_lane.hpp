@@ -25,11 +25,14 @@ inline double NewtonStep(double c0, double c1, double c2, double c3, double xa, 
 
 /// A prepared beam on a uniform mesh, as the lanes see it (BeamSurface::lane_geometry).
 struct LaneGeometry {
-  const double* gx;   ///< node positions
-  const double* c;    ///< per element: 4 coefficients of w, 4 of w_dot (stride 8)
-  const double* wm;   ///< per element: an upper bound of w
+  const double* gx;  ///< node positions
+  /// Per element (stride 8): the 4 coefficients of w at tau = 0, the 4 of w_dot; w at tau is
+  /// their sum with tau times the rates' (BeamSurface::SetTime).
+  const double* c;
+  const double* wn;   ///< per element: an upper bound of w over its neighbours
   double x0, xn, il;  ///< the beam's ends, 1 / element length
-  int ne;             ///< elements
+  double tau;
+  int ne;  ///< elements
 };
 
 /// The raw closest point of one centre: element, local coordinate, centreline height, offset
@@ -37,6 +40,7 @@ struct LaneGeometry {
 struct LanePoint {
   int e;
   double xa, l, s, w, dx, dy, d2;
+  double v0, v1, v2, v3;  ///< the element's w_dot cubic
   bool full;
 };
 
@@ -44,20 +48,24 @@ inline __attribute__((always_inline)) LanePoint BatchLane(const LaneGeometry& g,
                                                           double reach) {
   const double* __restrict gx = g.gx;
   const double* __restrict cc = g.c;
-  const double* __restrict wm = g.wm;
+  const double* __restrict wn = g.wn;
   const int ne = g.ne;
-  // The element holding p (as upper_bound would pick it; clamped in double, then in int: a
-  // select feeding the conversion does not vectorize), then Newton from the vertical
-  // projection, a fixed three iterations: from that start the error after two is already far
-  // below rounding (quadratic convergence; see BeamSurface::ClosestRaw).
+  // The element holding p (clamped in double, then in int: a select feeding the conversion
+  // does not vectorize). A centre on a node or beyond the ends (where rounding could pick
+  // another element than upper_bound would) goes to the full search.
   const double f = (p - g.x0) * g.il;
   const int et = static_cast<int>(std::min(std::max(f, -1.0), static_cast<double>(ne - 1)));
-  const int e0 = et < 0 ? 0 : et;
-  const int e1 = e0 - ((e0 > 0) & (gx[e0] > p));  // rounding at a node
-  const int e = e1 + ((e1 + 1 < ne) & (gx[e1 + 1] <= p));
-  const double xa = gx[e], l = gx[e + 1] - xa;
-  const double c0 = cc[8 * e], c1 = cc[8 * e + 1], c2 = cc[8 * e + 2], c3 = cc[8 * e + 3];
-  // Written out, not a loop. Two iterations are not enough on a strongly bent beam
+  const int e = et < 0 ? 0 : et;
+  const double xa = gx[e], xb = gx[e + 1], l = xb - xa;
+  const bool off = !(xa < p) | !(p < xb);
+  const int k = 8 * e;
+  const double v0 = cc[k + 4], v1 = cc[k + 5], v2 = cc[k + 6], v3 = cc[k + 7];
+  const double tau = g.tau;
+  const double c0 = cc[k] + tau * v0, c1 = cc[k + 1] + tau * v1, c2 = cc[k + 2] + tau * v2,
+               c3 = cc[k + 3] + tau * v3;
+  // Newton from the vertical projection, a fixed three iterations, written out: from that
+  // start the error after two is already far below rounding (quadratic convergence; see
+  // BeamSurface::ClosestRaw), but two are not enough on a strongly bent beam
   // (tests/unit/contact_test.cpp: BatchedClosestPointAgreesWithTheFullSearch fails with two).
   const double s0 = std::clamp(p - xa, 0.0, l);
   const double s = NewtonStep(
@@ -65,16 +73,14 @@ inline __attribute__((always_inline)) LanePoint BatchLane(const LaneGeometry& g,
       NewtonStep(c0, c1, c2, c3, xa, l, p, q, NewtonStep(c0, c1, c2, c3, xa, l, p, q, s0)));
   const double w = c0 + s * (c1 + s * (c2 + s * c3));
   const double dx = p - (xa + s), dy = q - w, d2 = dx * dx + dy * dy;
-  // A neighbour element in reach whose bound beats d2 might hold a closer point; a centre
-  // beyond the beam's ends, or a reach longer than an element (more than the two neighbours
-  // in reach), is unusual: all of these go to the full search.
-  const double gl = p - xa, gr = xa + l - p;
-  const double ul = std::max(q - wm[e - (e > 0)], 0.0);
-  const double ur = std::max(q - wm[e + (e + 1 < ne)], 0.0);
-  const bool left = (e > 0) & (p - reach < xa) & (gl * gl + ul * ul < d2);
-  const bool right = (e + 1 < ne) & (p + reach >= xa + l) & (gr * gr + ur * ur < d2);
-  const bool full = left | right | (p < g.x0) | (p > g.xn) | (reach >= l);
-  return {e, xa, l, s, w, dx, dy, d2, full};
+  // A neighbour element in reach whose bound beats d2 might hold a closer point, and a reach
+  // longer than an element (more than the two neighbours in reach) is unusual: both go to the
+  // full search.
+  const double gl = p - xa, gr = xb - p, u = std::max(q - wn[e], 0.0);
+  const bool left = (e > 0) & (p - reach < xa) & (gl * gl + u * u < d2);
+  const bool right = (e + 1 < ne) & (p + reach >= xb) & (gr * gr + u * u < d2);
+  const bool full = left | right | off | (reach >= l);
+  return {e, xa, l, s, w, dx, dy, d2, v0, v1, v2, v3, full};
 }
 
 }  // namespace gleb::dem

@@ -88,8 +88,8 @@ void BeamSurface::SetGeometry(const BeamGeometry& g) {
   g_ = &g;
   x0_ = ne > 0 ? g.x[0] : 0, xn_ = ne > 0 ? g.x[ne] : 0;
   c_.resize(8 * static_cast<size_t>(std::max(ne, 0)));
-  cu_.resize(4 * static_cast<size_t>(std::max(ne, 0)));
   wmax_.resize(std::max(ne, 0));
+  wn_.resize(std::max(ne, 0));
   // A uniform mesh finds its first element by division instead of a binary search.
   uniform_l_ = ne > 0 ? (g.x[ne] - g.x[0]) / ne : 0;
   for (int e = 0; e < ne && uniform_l_ > 0; ++e)
@@ -102,7 +102,7 @@ namespace {
 /// state q, or (q2 not null) of whichever of q and q2 is higher; a margin covers rounding
 /// (the bounds only serve to skip elements that cannot hold the closest point).
 double Bounds(const double* __restrict x, const double* __restrict q, const double* __restrict q2,
-              double* __restrict wm, int ne) {
+              double* __restrict wm, double* __restrict wn, int ne) {
   for (int e = 0; e < ne; ++e) {
     const double l = x[e + 1] - x[e];
     const double w0 = q[2 * e], t0 = q[2 * e + 1], w1 = q[2 * e + 2], t1 = q[2 * e + 3];
@@ -113,6 +113,8 @@ double Bounds(const double* __restrict x, const double* __restrict q, const doub
     }
     wm[e] = hi + 1e-9 * l;
   }
+  // And per element the higher bound of its neighbours (its own where it has none).
+  for (int e = 0; e < ne; ++e) wn[e] = std::max(wm[e > 0 ? e - 1 : e], wm[e + 1 < ne ? e + 1 : e]);
   double top = wm[0];
   for (int e = 1; e < ne; ++e) top = std::max(top, wm[e]);
   return top;
@@ -129,7 +131,8 @@ void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
   const double* x = g.x.data();
   Cubics(x, k.u.data(), c_.data(), 8, ne);
   Cubics(x, k.v.data(), c_.data() + 4, 8, ne);
-  top_ = Bounds(x, k.u.data(), nullptr, wmax_.data(), ne);
+  tau_ = 0;
+  top_ = Bounds(x, k.u.data(), nullptr, wmax_.data(), wn_.data(), ne);
 }
 
 void BeamSurface::PrepareWindow(const BeamGeometry& g, const Eigen::VectorXd& u0,
@@ -141,20 +144,15 @@ void BeamSurface::PrepareWindow(const BeamGeometry& g, const Eigen::VectorXd& u0
     return;
   }
   const double* x = g.x.data();
-  Cubics(x, u0.data(), cu_.data(), 4, ne);
+  Cubics(x, u0.data(), c_.data(), 8, ne);
   Cubics(x, v.data(), c_.data() + 4, 8, ne);
+  tau_ = tau_a;
   // The control values are linear in tau: the bound of the window is the higher of its ends.
   const Eigen::VectorXd ua = u0 + tau_a * v, ub = u0 + tau_b * v;
-  top_ = Bounds(x, ua.data(), ub.data(), wmax_.data(), ne);
+  top_ = Bounds(x, ua.data(), ub.data(), wmax_.data(), wn_.data(), ne);
 }
 
-void BeamSurface::SetTime(double tau) {
-  const int ne = static_cast<int>(wmax_.size());
-  double* __restrict c = c_.data();
-  const double* __restrict cu = cu_.data();
-  for (int e = 0; e < ne; ++e)
-    for (int q = 0; q < 4; ++q) c[8 * e + q] = cu[4 * e + q] + tau * c[8 * e + 4 + q];
-}
+void BeamSurface::SetTime(double tau) { tau_ = tau; }
 
 namespace {
 
@@ -207,10 +205,10 @@ __attribute__((target("avx512f,avx512dq,avx512vl"))) void BatchAvx512(const Batc
 
 LaneGeometry BeamSurface::lane_geometry() const {
   const int nn = g_ ? g_->num_nodes() : 0;
-  if (nn < 2) return {nullptr, nullptr, nullptr, 0, 0, 0, 0};
+  if (nn < 2) return {nullptr, nullptr, nullptr, 0, 0, 0, 0, 0};
   const bool u = uniform_l_ > 0;
-  return {g_->x.data(),           c_.data(),     wmax_.data(), g_->x[0], g_->x[nn - 1],
-          u ? 1 / uniform_l_ : 0, u ? nn - 1 : 0};
+  return {g_->x.data(),           c_.data(), wn_.data(),    g_->x[0], g_->x[nn - 1],
+          u ? 1 / uniform_l_ : 0, tau_,      u ? nn - 1 : 0};
 }
 
 int BeamSurface::ClosestBatch(const int* idx, int m, const double* px, const double* py,
@@ -267,7 +265,9 @@ bool BeamSurface::ClosestRaw(double px, double py, double reach, const RawPoints
     const double gap = px < xa ? xa - px : px > xa + l ? px - xa - l : 0.0;
     const double up = std::max(py - wmax_[e], 0.0);
     if (best_e >= 0 && gap * gap + up * up >= best_d2) continue;
-    const double* c = &c_[8 * e];
+    const double* ce = &c_[8 * e];
+    const double c[4] = {ce[0] + tau_ * ce[4], ce[1] + tau_ * ce[5], ce[2] + tau_ * ce[6],
+                         ce[3] + tau_ * ce[7]};
     double s = std::clamp(px - xa, 0.0, l);
     for (int it = 0; it < 20; ++it) {
       const double sn = NewtonStep(c[0], c[1], c[2], c[3], xa, l, px, py, s);

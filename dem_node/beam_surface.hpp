@@ -34,7 +34,14 @@ struct SurfacePoint {
   double w_dot = 0;            ///< transverse velocity of the centreline at s
 };
 
-/// The Hermite shape functions on [0, l] at s.
+/// The Hermite shape functions on [0, l] at s, given il = 1 / l.
+inline void HermiteN(double s, double l, double il, double N[4]) {
+  const double x = s * il, x2 = x * x, x3 = x2 * x;
+  N[0] = 1 - 3 * x2 + 2 * x3;
+  N[1] = l * (x - 2 * x2 + x3);
+  N[2] = 3 * x2 - 2 * x3;
+  N[3] = l * (-x2 + x3);
+}
 inline void HermiteN(double s, double l, double N[4]) {
   const double x = s / l, x2 = x * x, x3 = x2 * x;
   N[0] = 1 - 3 * x2 + 2 * x3;
@@ -85,7 +92,8 @@ class BeamSurface {
 
   /// An upper bound of the centreline (m): no disk centre above it + reach can touch the beam.
   double top() const { return top_; }
-  /// Per element e: w and its rate as cubics in s, coefficients 8 e + (0..3) and 8 e + (4..7).
+  /// Per element e: w at tau = 0 and its rate as cubics in s, coefficients 8 e + (0..3) and
+  /// 8 e + (4..7).
   const double* coefficients() const { return c_.data(); }
   /// The prepared state for BatchLane; ne = 0 unless the mesh is uniform (then every point
   /// needs the full search).
@@ -95,8 +103,10 @@ class BeamSurface {
  private:
   const BeamGeometry* g_ = nullptr;
   void SetGeometry(const BeamGeometry& g);
-  std::vector<double> c_;     ///< per element: 4 coefficients of w, 4 of w_dot
-  std::vector<double> cu_;    ///< PrepareWindow: per element, the 4 coefficients of u0
+  /// Per element: 4 coefficients of w at tau = 0, 4 of w_dot (w at tau_: the sum).
+  std::vector<double> c_;
+  std::vector<double> wn_;  ///< per element: the higher bound of its neighbours
+  double tau_ = 0;
   std::vector<double> wmax_;  ///< per element: an upper bound of w over it
   double top_ = 0;
   double uniform_l_ = 0;    ///< element length of a uniform mesh, else 0

@@ -121,19 +121,17 @@ struct BeamArgs {
 /// One candidate k (disk i) from its closest point: the contact and its outputs.
 template <class N, class T>
 inline __attribute__((always_inline)) void BeamContactLane(
-    const BeamArgs& a, const double* __restrict c, int k, int i, int e, double l, double s,
-    double cw, double d2, double dx, double dy, bool full, int* __restrict elo,
+    const BeamArgs& a, int k, int i, int e, double l, double il, double v0, double v1, double v2,
+    double v3, double s, double cw, double d2, double dx, double dy, bool full, int* __restrict elo,
     double* __restrict so, double* __restrict cwo, double* __restrict fxo, double* __restrict fyo,
     double* __restrict fto, double* __restrict fno, double* __restrict xio, double* __restrict nxo,
     double* __restrict nyo, int* __restrict ono, double* __restrict l0, double* __restrict l1,
     double* __restrict l2, double* __restrict l3, double* __restrict hist) {
-  const int ec = e + (e < 0);  // a valid element for the loads of a masked lane
   const double d = std::sqrt(d2);
   const bool pos = d > 0;
   const double id = 1.0 / (pos ? d : 1.0);
   const double nx = pos ? dx * id : 0.0, ny = pos ? dy * id : 1.0;
-  const int q = 8 * ec + 4;  // the rate's cubic (indexed: a pointer here defeats the gather)
-  const double wd = c[q] + s * (c[q + 1] + s * (c[q + 2] + s * c[q + 3]));
+  const double wd = v0 + s * (v1 + s * (v2 + s * v3));
   const double ri = a.r[i];
   const double xi = a.half_thickness + ri - d;
   const bool touch = (e >= 0) & (xi > 0) & !full;
@@ -163,7 +161,7 @@ inline __attribute__((always_inline)) void BeamContactLane(
   ono[k] = touch;
   // Consistent nodal loads of the reaction's vertical component (SPEC §2).
   double sh[4];
-  HermiteN(s, l, sh);
+  HermiteN(s, l, il, sh);
   l0[k] = fyk * sh[0];
   l1[k] = fyk * sh[1];
   l2[k] = fyk * sh[2];
@@ -180,7 +178,6 @@ inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
   const double* __restrict x = a.x;
   const double* __restrict y = a.y;
   const double* __restrict r = a.r;
-  const double* __restrict c = a.g.c;
   int* __restrict full = a.full;
   const LaneGeometry g = a.g;
   const double ht = a.half_thickness;
@@ -190,8 +187,8 @@ inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
     const int i = kContiguous ? i0 + k : disk[k];
     const LanePoint lp = BatchLane(g, x[i], y[i], r[i] + ht);
     full[k] = lp.full;
-    BeamContactLane<N, T>(a, c, k, i, lp.e, lp.l, lp.s, lp.w, lp.d2, lp.dx, lp.dy, lp.full,
-                          GLEB_BEAM_OUTPUTS);
+    BeamContactLane<N, T>(a, k, i, lp.e, lp.l, g.il, lp.v0, lp.v1, lp.v2, lp.v3, lp.s, lp.w, lp.d2,
+                          lp.dx, lp.dy, lp.full, GLEB_BEAM_OUTPUTS);
   }
 }
 using BeamRangeFn = void (*)(const BeamArgs&, int m);
@@ -203,7 +200,9 @@ inline void BeamLane(const BeamArgs& a, int k, int e, double s, double cw, doubl
   const int i = a.disk ? a.disk[k] : a.i0 + k;
   a.full[k] = 0;
   const int ec = e + (e < 0);
-  BeamContactLane<N, T>(a, a.g.c, k, i, e, a.g.gx[ec + 1] - a.g.gx[ec], s, cw, d2, dx, dy, false,
+  const double l = a.g.gx[ec + 1] - a.g.gx[ec];
+  const double* v = a.g.c + 8 * ec + 4;
+  BeamContactLane<N, T>(a, k, i, e, l, 1 / l, v[0], v[1], v[2], v[3], s, cw, d2, dx, dy, false,
                         GLEB_BEAM_OUTPUTS);
 }
 using BeamLaneFn = void (*)(const BeamArgs&, int k, int e, double s, double cw, double d2,
