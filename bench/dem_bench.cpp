@@ -2,7 +2,8 @@
 // layer, with and without rolling resistance, on 1 and 2 threads, printed side by side.
 // The beam is held straight and rigid (explicit beam kinematics = 0): this measures the DEM.
 //   build/bench/dem_bench [--steps N] [--settle N] [--integrator gear5|velocity-verlet]
-//                         [--disks 2385|159] [--threads 1|2] [--rolling 0|1]  (one case only)
+//                         [--disks 2385|159|N] [--threads 1|2] [--rolling 0|1]  (one case only;
+//                         another N: the 2385-disk scene with N disks)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -101,9 +102,14 @@ int main(int argc, char** argv) {
   std::printf("%-6s %-12s %-7s %12s %12s %9s %12s %14s\n", "disks", "rolling", "threads",
               "best M/s", "median M/s", "vs 1 thr", "contacts/dk", "rebuilds/step");
   std::vector<Case> cases;
-  for (int n : {2385, 159}) {
+  std::vector<int> sizes = {2385, 159};
+  if (only_disks && only_disks != 2385 && only_disks != 159) sizes = {only_disks};
+  for (int n : sizes) {
     if (only_disks && n != only_disks) continue;
-    std::string t = ReadTextFile(src + "/scenes/layer_" + std::to_string(n) + ".toml");
+    // Other sizes (--disks N): the 2385-disk scene with N disks, for scaling studies.
+    std::string t =
+        ReadTextFile(src + "/scenes/layer_" + std::to_string(n == 159 ? 159 : 2385) + ".toml");
+    if (n != 159 && n != 2385) t = Set(t, "count =", "count = " + std::to_string(n));
     t = Set(t, "integrator =", "integrator = \"" + integ + "\"");
     for (int roll = 1; roll >= 0; --roll) {
       if (only_roll >= 0 && roll != only_roll) continue;

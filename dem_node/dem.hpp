@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/scene.hpp"
+#include "dem_node/aligned.hpp"
 #include "dem_node/beam_surface.hpp"
 #include "dem_node/contact.hpp"
 #include "dem_node/contact_models.hpp"
@@ -77,9 +78,9 @@ class DemSystem {
   void Advance(double t_start, int n);
 
   int num_disks() const { return n_; }
-  const std::vector<double>& x() const { return q_[0][0]; }
-  const std::vector<double>& y() const { return q_[1][0]; }
-  const std::vector<double>& phi() const { return q_[2][0]; }
+  const Doubles& x() const { return q_[0][0]; }
+  const Doubles& y() const { return q_[1][0]; }
+  const Doubles& phi() const { return q_[2][0]; }
   /// Velocity of DOF d (0 x, 1 y, 2 rotation) of disk i.
   double velocity(int d, int i) const { return gear_ ? q_[d][1][i] / h_ : q_[d][1][i]; }
   double mass(int i) const { return m_[i]; }
@@ -167,29 +168,29 @@ class DemSystem {
   std::vector<double> r_, m_, im_, iI_, thick_, a_ /* (1-nu^2)/E */, b_ /* (2-nu)/G */;
   // q_[d][k][i]: DOF d (x, y, phi), derivative k: Verlet k = 0 value, 1 rate, 2 acceleration;
   // Gear: scaled derivatives r_k = h^k / k! d^k q / dt^k.
-  std::array<std::array<std::vector<double>, 6>, 3> q_;
-  std::array<std::vector<double>, 3> f_;  ///< force x, y, torque
-  std::vector<double> fn_sum_;            ///< sum of |Fn| per disk (rolling resistance)
+  std::array<std::array<Doubles, 6>, 3> q_;
+  std::array<Doubles, 3> f_;  ///< force x, y, torque
+  Doubles fn_sum_;            ///< sum of |Fn| per disk (rolling resistance)
   // Pair forces of the neighbour list (on i): x, y, tangential along t, |Fn|.
-  std::vector<double> pfx_, pfy_, pft_, pfn_;
+  Doubles pfx_, pfy_, pft_, pfn_;
   NeighborList nl_;
   std::unique_ptr<Kernel> kernel_;
   // Walls (left, right, floor): tangential history per disk.
-  std::array<std::vector<double>, 3> wall_hist_;
-  std::vector<double> wall_force_;             ///< per disk and wall: fx, fy on the disk
+  std::array<Doubles, 3> wall_hist_;
+  Doubles wall_force_;                         ///< per disk and wall: fx, fy on the disk
   std::array<std::vector<int>, 3> wall_cand_;  ///< disks near each wall at the last build
-  std::vector<double> beam_hist_;
-  std::vector<char> in_contact_, beam_touch_;
+  Doubles beam_hist_;
+  Chars in_contact_, beam_touch_;
   BeamSurface surf_;  ///< the beam of the current DEM step
   // Disk–beam law constants per disk (R* = R, m* = m) and where the law ends.
   std::vector<double> beam_k0_, beam_eog_, beam_max_overlap_;
   // Disk–beam slots, one per disk (a thread's block [b, e) uses slots [b, e)), kept until
   // the next step: the candidates, their raw closest points (RawPoints) and the contacts
   // (BeamArgs: forces, overlap, normal, whether it touches, nodal loads fy N_q).
-  std::vector<int> bc_idx_, bc_el_, bc_fb_, bc_on_;
-  std::vector<double> bc_s_, bc_d2_, bc_dx_, bc_dy_, bc_w_;
-  std::vector<double> bc_fx_, bc_fy_, bc_ft_, bc_fn_, bc_xi_, bc_nx_, bc_ny_;
-  std::array<std::vector<double>, 4> bc_ld_;
+  Ints bc_idx_, bc_el_, bc_fb_, bc_on_;
+  Doubles bc_s_, bc_d2_, bc_dx_, bc_dy_, bc_w_;
+  Doubles bc_fx_, bc_fy_, bc_ft_, bc_fn_, bc_xi_, bc_nx_, bc_ny_;
+  std::array<Doubles, 4> bc_ld_;
   std::vector<SurfacePoint> cand_;  ///< compliant scheme: the candidates' surface points
   std::vector<int> part_, ppart_;   ///< per thread: first disk, first pair (+ the ends)
   std::unique_ptr<Work[]> work_;

@@ -46,7 +46,7 @@ void NeighborList::Build(const double* x, const double* y, const double* r, int 
     cell_head_[cell[i]] = i;
   }
   std::vector<int> start(n + 1, 0), jj;
-  std::vector<double> hist;
+  Doubles hist;
   jj.reserve(j_.size() + 16);
   hist.reserve(j_.size() + 16);
   std::vector<int> cand;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "dem_node/aligned.hpp"
 #include "dem_node/contact_models.hpp"
 
 namespace gleb::dem {
@@ -25,10 +26,10 @@ class NeighborList {
   int num_pairs() const { return static_cast<int>(j_.size()); }
   int64_t builds() const { return builds_; }
 
-  std::vector<int> start_;    ///< CSR start per particle (size n + 1)
-  std::vector<int> i_;        ///< first particle of each pair (the CSR row, flat)
-  std::vector<int> j_;        ///< second particle of each pair, increasing per i
-  std::vector<double> hist_;  ///< tangential displacement per pair (m)
+  std::vector<int> start_;  ///< CSR start per particle (size n + 1)
+  std::vector<int> i_;      ///< first particle of each pair (the CSR row, flat)
+  std::vector<int> j_;      ///< second particle of each pair, increasing per i
+  Doubles hist_;            ///< tangential displacement per pair (m)
   // Pair constants, filled by the owner after Build: r_i + r_j, overlap limit, law constants.
   std::vector<double> rsum_, xlim_, k0_, rstar_, mstar_, eog_;
   std::vector<int> tstart_;  ///< transposed CSR: pairs where a particle is j

@@ -353,7 +353,7 @@ TEST(DemThreads, ResultsAreBitwiseIndependentOfTheThreadCount) {
                    "\n[dem.walls]\nleft = true\nright = true\nfloor = 1.25e-4\n" + Layer(636),
                "tangential = \"mindlin\"\nrolling = \"constant\"", 4e-7));
     s.Run(3000);
-    x[th - 1] = s.dem->x();
+    x[th - 1].assign(s.dem->x().begin(), s.dem->x().end());
     x[th - 1].insert(x[th - 1].end(), s.dem->y().begin(), s.dem->y().end());
   }
   EXPECT_TRUE(x[0] == x[1]);
@@ -373,7 +373,7 @@ TEST(DemThreads, PairLoopBuildsForEveryIsaAgreeBitwise) {
                    Layer(636),
                "tangential = \"mindlin\"\nrolling = \"constant\"", 4e-7));
     s.Run(3000);
-    x[k] = s.dem->x();
+    x[k].assign(s.dem->x().begin(), s.dem->x().end());
     x[k].insert(x[k].end(), s.dem->y().begin(), s.dem->y().end());
     x[k].insert(x[k].end(), s.dem->phi().begin(), s.dem->phi().end());
   }

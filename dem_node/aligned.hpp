@@ -1,0 +1,30 @@
+#pragma once
+/// Per-disk and per-pair arrays that threads write in blocks start on a cache line, so that
+/// block edges on multiples of 8 elements (DemSystem::Partition) never put two threads on one
+/// line (false sharing: the line would bounce between the cores at every step).
+#include <cstddef>
+#include <new>
+#include <vector>
+
+namespace gleb::dem {
+
+template <class T>
+struct CacheAligned {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{64};
+  CacheAligned() = default;
+  template <class U>
+  CacheAligned(const CacheAligned<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
+  template <class U>
+  bool operator==(const CacheAligned<U>&) const {
+    return true;
+  }
+};
+
+using Doubles = std::vector<double, CacheAligned<double>>;
+using Ints = std::vector<int, CacheAligned<int>>;
+using Chars = std::vector<char, CacheAligned<char>>;
+
+}  // namespace gleb::dem
