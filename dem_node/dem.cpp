@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -15,6 +16,10 @@
 namespace gleb::dem {
 
 namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+constexpr int64_t kBalanceSteps = 100;  // steps between two Rebalance calls
 
 std::string Num(double v) {
   std::ostringstream o;
@@ -42,7 +47,9 @@ struct RollConstant {
 /// One thread's scratch of a step (its own cache lines).
 struct alignas(64) DemSystem::Work {
   double moved = 0;  ///< largest squared displacement of its disks since the list build
-  int cand = 0;      ///< disk–beam candidates of its block (slots from its first disk)
+  int cand = 0;      ///< disk–beam candidates of its block, in slots [base, base + cand)
+  int base = 0;
+  double busy_disk = 0, busy_pair = 0;  ///< seconds of per-disk and pair-phase work (Rebalance)
   std::vector<ContactEvent> events;
   std::exception_ptr err;
   std::atomic<int> err_phase{std::numeric_limits<int>::max()};  ///< phase of err, if any
@@ -540,6 +547,7 @@ void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
       beam_hist_[i] = 0;  // far above the highest point of the beam
   }
   wk.cand = m;
+  wk.base = b;
   if (m == 0) return;
   if (implicit) {  // the closest points only, for CompliantBeam
     const RawPoints raw{bc_el_.data() + b, bc_s_.data() + b,  bc_d2_.data() + b,
@@ -604,7 +612,7 @@ void DemSystem::CompliantBeam(double t) {
   std::vector<C> cs;
   const double vs = gear_ ? 1.0 / h_ : 1.0, ht = beam_.half_thickness;
   for (int id = 0; id < threads_; ++id) {
-    const int b = part_[id];
+    const int b = work_[id].base;
     const RawPoints raw{bc_el_.data() + b, bc_s_.data() + b,  bc_d2_.data() + b,
                         bc_dx_.data() + b, bc_dy_.data() + b, bc_w_.data() + b};
     for (int k = 0; k < work_[id].cand; ++k) {
@@ -768,7 +776,7 @@ void DemSystem::Tally(Eigen::VectorXd* load, int* contacts, double* max_overlap)
   double beam_y = 0, mo = 0, acc[4] = {0, 0, 0, 0};
   int c = 0, cur = -1;
   for (int id = 0; id < threads_; ++id)
-    for (int sl = part_[id], se = sl + work_[id].cand; sl < se; ++sl) {
+    for (int sl = work_[id].base, se = sl + work_[id].cand; sl < se; ++sl) {
       if (!on[sl]) continue;
       ++c;
       mo = std::max(mo, xi[sl]);
@@ -956,11 +964,14 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
     };
     for (int j = 1; j <= n; ++j) {
       const double t = t_start + j * h_;
+      auto t0 = Clock::now();
       guard([&] {
         if (j == 1) Predict(part_[id], part_[id + 1]);  // later: with the previous correction
         me.moved = nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), n_, part_[id], part_[id + 1]);
       });
+      me.busy_disk += Seconds(Clock::now() - t0);
       if (sync()) return;
+      t0 = Clock::now();
       bool rebuild = false;
       for (int q = 0; q < nt; ++q) rebuild |= work_[q].moved < 0 || work_[q].moved > nl_.Limit2();
       if (rebuild) {  // rare: one thread, the others wait
@@ -978,7 +989,9 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       guard([&] {
         if (PairRange(ppart_[id], ppart_[id + 1])) ReportPairBlowUp(t);
       });
+      me.busy_pair += Seconds(Clock::now() - t0);
       if (sync()) return;
+      t0 = Clock::now();
       const int b = part_[id], e = part_[id + 1];
       if (!implicit) {
         guard([&] {
@@ -987,6 +1000,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
           if (Correct(b, e, j < n)) ReportNonFinite(t, b, e);
           if (beam) TouchEvents(t, b, e, id);
         });
+        me.busy_disk += Seconds(Clock::now() - t0);
       } else {  // the contacts are coupled through the compliance: one thread solves them
         guard([&] { DiskForces(t, b, e, id, true, true); });
         if (sync()) return;
@@ -1026,6 +1040,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
   }
   if (first >= 0) std::rethrow_exception(work_[first].err);
   if (n > 0) finish_step(n);
+  if (th > 1 && (balance_steps_ += n) >= kBalanceSteps) Rebalance();
   // Events in time order, within a step in disk order (the blocks are in disk order).
   const size_t e0 = events_.size();
   for (int id = 0; id < th; ++id)
@@ -1066,7 +1081,7 @@ void DemSystem::Partition() {
   part_[0] = ppart_[0] = 0;
   if (th == 1) return;
   // Weights in ns on this machine's 2385-disk layer (bench/dem_bench, perf).
-  constexpr double kDisk = 8.5, kRole = 1.0, kWall = 20, kBeam = 25;
+  constexpr double kDisk = 8.5, kRole = 1.0, kWall = 20, kBeam = 40;
   std::vector<double> cost(n_);
   for (int i = 0; i < n_; ++i)
     cost[i] = kDisk +
@@ -1074,6 +1089,10 @@ void DemSystem::Partition() {
               (beam_touch_[i] || in_contact_[i] ? kBeam : 0.0);
   for (const auto& wc : wall_cand_)
     for (const int i : wc) cost[i] += kWall;
+  cum_.assign(n_ + 1, 0.0);
+  for (int k = 0; k < n_; ++k) cum_[k + 1] = cum_[k] + cost[k];
+  for (int id = 0; id < th; ++id) work_[id].busy_disk = work_[id].busy_pair = 0;
+  balance_steps_ = 0;
   double total = 0;
   for (const double c : cost) total += c;
   double acc = 0;
@@ -1087,6 +1106,36 @@ void DemSystem::Partition() {
     const int pe = static_cast<int>(static_cast<int64_t>(np) * id / th);
     ppart_[id] = std::clamp((pe + 4) / 8 * 8, ppart_[id - 1], np);
   }
+}
+
+void DemSystem::Rebalance() {
+  // The measured work of each thread since the last partition moves the edges halfway to equal
+  // times: a thread's share of the estimated disk cost (of the pairs) goes as 1 / its time per
+  // unit. This also corrects the estimate's weights and a core slowed by the host. Any
+  // partition gives the same numbers.
+  const int th = threads_, np = nl_.num_pairs();
+  std::vector<double> sd(th), sp(th);
+  double td = 0, tp = 0;
+  for (int id = 0; id < th; ++id) {
+    const double cd = cum_[part_[id + 1]] - cum_[part_[id]];
+    const int cp = ppart_[id + 1] - ppart_[id];
+    const Work& w = work_[id];
+    if (cd <= 0 || cp <= 0 || w.busy_disk <= 0 || w.busy_pair <= 0) return Partition();
+    td += sd[id] = cd / w.busy_disk;  // speeds: units per second
+    tp += sp[id] = cp / w.busy_pair;
+  }
+  double fd = 0, fp = 0;
+  for (int id = 1; id < th; ++id) {
+    fd += sd[id - 1] / td, fp += sp[id - 1] / tp;
+    const double target = fd * cum_[n_];
+    const int et =
+        static_cast<int>(std::lower_bound(cum_.begin(), cum_.end(), target) - cum_.begin());
+    const int ed = (part_[id] + et) / 2, ep = static_cast<int>((ppart_[id] + fp * np) / 2);
+    part_[id] = std::clamp((ed + 4) / 8 * 8, part_[id - 1], n_);
+    ppart_[id] = std::clamp((ep + 4) / 8 * 8, ppart_[id - 1], np);
+  }
+  for (int id = 0; id < th; ++id) work_[id].busy_disk = work_[id].busy_pair = 0;
+  balance_steps_ = 0;
 }
 
 double DemSystem::KineticEnergy() const {
@@ -1112,7 +1161,7 @@ std::vector<ContactRecord> DemSystem::Contacts() const {
   std::vector<ContactRecord> out;
   std::vector<int> slot(n_, -1);  // each disk's disk–beam contact of the last step
   for (int id = 0; id < threads_; ++id)
-    for (int sl = part_[id], se = sl + work_[id].cand; sl < se; ++sl)
+    for (int sl = work_[id].base, se = sl + work_[id].cand; sl < se; ++sl)
       if (bc_on_[sl]) slot[bc_idx_[sl]] = sl;
   const double* x = q_[0][0].data();
   const double* y = q_[1][0].data();

@@ -152,6 +152,8 @@ class DemSystem {
   PairConsts PairConstants(int i, int j) const;
   /// Blocks of disks and of pairs per thread, balanced by an estimate of their cost.
   void Partition();
+  /// Moves the block edges toward equal measured times of the threads (Run, now and then).
+  void Rebalance();
   void CheckEnergy(double t);
   double StableStepEstimate() const;
 
@@ -193,6 +195,8 @@ class DemSystem {
   std::array<Doubles, 4> bc_ld_;
   std::vector<SurfacePoint> cand_;  ///< compliant scheme: the candidates' surface points
   std::vector<int> part_, ppart_;   ///< per thread: first disk, first pair (+ the ends)
+  std::vector<double> cum_;         ///< Partition's cost estimate summed over disks [0, i)
+  int64_t balance_steps_ = 0;
   std::unique_ptr<Work[]> work_;
   int threads_ = 1;
   std::vector<ContactEvent> events_;

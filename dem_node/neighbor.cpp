@@ -12,9 +12,14 @@ bool NeighborList::NeedsRebuild(const double* x, const double* y, int n) const {
 
 double NeighborList::MaxMoved2(const double* x, const double* y, int n, int b, int e) const {
   if (static_cast<int>(x0_.size()) != n) return -1;
+  const double* __restrict px = x;
+  const double* __restrict py = y;
+  const double* __restrict x0 = x0_.data();
+  const double* __restrict y0 = y0_.data();
   double worst = 0;
+#pragma omp simd reduction(max : worst)  // (a maximum does not depend on the order)
   for (int i = b; i < e; ++i) {
-    const double dx = x[i] - x0_[i], dy = y[i] - y0_[i];
+    const double dx = px[i] - x0[i], dy = py[i] - y0[i];
     worst = std::max(worst, dx * dx + dy * dy);
   }
   return worst;
