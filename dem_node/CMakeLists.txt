@@ -1,5 +1,5 @@
 find_package(OpenMP REQUIRED)
-add_library(gleb_dem beam_surface.cpp dem.cpp neighbor.cpp pair_kernel.cpp)
+add_library(gleb_dem beam_surface.cpp dem.cpp integrator.cpp neighbor.cpp pair_kernel.cpp)
 gleb_target_defaults(gleb_dem)
 target_link_libraries(gleb_dem PUBLIC Eigen3::Eigen gleb_common OpenMP::OpenMP_CXX)
 # The contact loop: -O3, sqrt without the errno branch, and selects that may evaluate both arms
@@ -15,3 +15,4 @@ target_link_libraries(dem_node PRIVATE gleb_dem_node CLI11::CLI11)
 # bitwise the same numbers.
 set_source_files_properties(pair_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 set_source_files_properties(beam_surface.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(integrator.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -5,6 +5,7 @@
 /// and the disk–beam contact kernel, dem_node/pair_kernel.hpp). The files that use it are
 /// built without FMA contraction, so every instruction set gives the same numbers.
 #include <algorithm>
+#include <cmath>
 
 namespace gleb::dem {
 
@@ -63,14 +64,14 @@ inline __attribute__((always_inline)) LanePoint BatchLane(const LaneGeometry& g,
   const double tau = g.tau;
   const double c0 = cc[k] + tau * v0, c1 = cc[k + 1] + tau * v1, c2 = cc[k + 2] + tau * v2,
                c3 = cc[k + 3] + tau * v3;
-  // Newton from the vertical projection, a fixed three iterations, written out: from that
-  // start the error after two is already far below rounding (quadratic convergence; see
-  // BeamSurface::ClosestRaw), but two are not enough on a strongly bent beam
-  // (tests/unit/contact_test.cpp: BatchedClosestPointAgreesWithTheFullSearch fails with two).
+  // Newton from the vertical projection, two iterations written out, with the full search's
+  // stopping test (BeamSurface::ClosestRaw): where the second step still moved s by 1e-8 l
+  // or more the full search decides. On a beam of small slopes (the layers) that never
+  // happens: from the vertical projection the first step already lands within rounding.
   const double s0 = std::clamp(p - xa, 0.0, l);
-  const double s = NewtonStep(
-      c0, c1, c2, c3, xa, l, p, q,
-      NewtonStep(c0, c1, c2, c3, xa, l, p, q, NewtonStep(c0, c1, c2, c3, xa, l, p, q, s0)));
+  const double s1 = NewtonStep(c0, c1, c2, c3, xa, l, p, q, s0);
+  const double s = NewtonStep(c0, c1, c2, c3, xa, l, p, q, s1);
+  const bool slow = !(std::fabs(s - s1) < 1e-8 * l);
   const double w = c0 + s * (c1 + s * (c2 + s * c3));
   const double dx = p - (xa + s), dy = q - w, d2 = dx * dx + dy * dy;
   // A neighbour element in reach whose bound beats d2 might hold a closer point, and a reach
@@ -79,7 +80,7 @@ inline __attribute__((always_inline)) LanePoint BatchLane(const LaneGeometry& g,
   const double gl = p - xa, gr = xb - p, u = std::max(q - wn[e], 0.0);
   const bool left = (e > 0) & (p - reach < xa) & (gl * gl + u * u < d2);
   const bool right = (e + 1 < ne) & (p + reach >= xb) & (gr * gr + u * u < d2);
-  const bool full = left | right | off | (reach >= l);
+  const bool full = left | right | off | slow | (reach >= l);
   return {e, xa, l, s, w, dx, dy, d2, v0, v1, v2, v3, full};
 }
 

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "dem_node/integrator.hpp"
 #include "dem_node/pair_kernel.hpp"
 
 namespace gleb::dem {
@@ -30,10 +31,6 @@ std::string Num(double v) {
 std::string Where(int disk, double t) {
   return "disk " + std::to_string(disk) + " at t = " + Num(t) + " s";
 }
-
-// Gear 5th-order corrector coefficients for second-order equations with velocity-dependent
-// forces (SPEC §4; Allen & Tildesley, Poschel & Schwager).
-constexpr double kGear[6] = {3.0 / 16, 251.0 / 360, 1.0, 11.0 / 18, 1.0 / 6, 1.0 / 60};
 
 struct RollNone {
   static constexpr bool kOn = false;
@@ -796,93 +793,13 @@ void DemSystem::Tally(Eigen::VectorXd* load, int* contacts, double* max_overlap)
   *max_overlap = mo;
 }
 
-namespace {
-// The integrator loops over one DOF of disks [b, e); restrict parameters (not locals), so that
-// GCC vectorizes them.
-void GearPredict(double* __restrict q0, double* __restrict q1, double* __restrict q2,
-                 double* __restrict q3, double* __restrict q4, const double* __restrict q5, int b,
-                 int e) {
-  // Taylor series in the scaled derivatives (Pascal triangle).
-  for (int i = b; i < e; ++i) {
-    const double r1 = q1[i], r2 = q2[i], r3 = q3[i], r4 = q4[i], r5 = q5[i];
-    q0[i] += r1 + r2 + r3 + r4 + r5;
-    q1[i] = r1 + (2 * r2 + 3 * r3 + 4 * r4 + 5 * r5);
-    q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
-    q3[i] = r3 + (4 * r4 + 10 * r5);
-    q4[i] = r4 + 5 * r5;
-  }
-}
-// Returns a sum of 0 * (every position and velocity): not finite iff one of them is. The
-// omp simd reduction lets the loop vectorize (the order of adding zeros does not matter).
-// kPredict: then the next step's predictor on the corrected values, in the same pass (the
-// same operations as GearPredict, so the same numbers, with the arrays streamed once).
-template <bool kPredict>
-double GearCorrect(double* __restrict q0, double* __restrict q1, double* __restrict q2,
-                   double* __restrict q3, double* __restrict q4, double* __restrict q5,
-                   const double* __restrict f, const double* __restrict im, double s, int b,
-                   int e) {
-  double c = 0;
-#pragma omp simd reduction(+ : c)
-  for (int i = b; i < e; ++i) {
-    const double corr = f[i] * im[i] * s - q2[i];
-    const double r0 = q0[i] + kGear[0] * corr, r1 = q1[i] + kGear[1] * corr;
-    const double r2 = q2[i] + kGear[2] * corr, r3 = q3[i] + kGear[3] * corr;
-    const double r4 = q4[i] + kGear[4] * corr, r5 = q5[i] + kGear[5] * corr;
-    c += r0 * 0.0 + r1 * 0.0;
-    if constexpr (kPredict) {
-      q0[i] = r0 + (r1 + r2 + r3 + r4 + r5);
-      q1[i] = r1 + (2 * r2 + 3 * r3 + 4 * r4 + 5 * r5);
-      q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
-      q3[i] = r3 + (4 * r4 + 10 * r5);
-      q4[i] = r4 + 5 * r5;
-    } else {
-      q0[i] = r0, q1[i] = r1, q2[i] = r2, q3[i] = r3, q4[i] = r4;
-    }
-    q5[i] = r5;
-  }
-  return c;
-}
-// Velocity Verlet; velocity-dependent forces see the predicted velocity v + a h.
-void VerletPredict(double* __restrict q0, double* __restrict q1, const double* __restrict q2,
-                   double* __restrict q3, double h, int b, int e) {
-  const double hh = 0.5 * h * h;
-  for (int i = b; i < e; ++i) {
-    q0[i] += h * q1[i] + hh * q2[i];
-    q3[i] = q1[i];  // keep v_n
-    q1[i] += h * q2[i];
-  }
-}
-template <bool kPredict>
-double VerletCorrect(double* __restrict q0, double* __restrict q1, double* __restrict q2,
-                     double* __restrict q3, const double* __restrict f, const double* __restrict im,
-                     double h, int b, int e) {
-  const double hh = 0.5 * h * h;
-  double c = 0;
-#pragma omp simd reduction(+ : c)
-  for (int i = b; i < e; ++i) {
-    const double a = f[i] * im[i];
-    const double v = q3[i] + 0.5 * h * (q2[i] + a);
-    c += q0[i] * 0.0 + v * 0.0;
-    q2[i] = a;
-    if constexpr (kPredict) {  // as VerletPredict
-      q0[i] += h * v + hh * a;
-      q3[i] = v;
-      q1[i] = v + h * a;
-    } else {
-      q1[i] = v;
-    }
-  }
-  return c;
-}
-}  // namespace
-
 void DemSystem::Predict(int b, int e) {
   for (auto& q : q_) {
+    double* a[6] = {q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data(), q[5].data()};
     if (gear_)
-      GearPredict(q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data(), q[5].data(), b,
-                  e);
+      GearPredict(a, b, e);
     else
-      VerletPredict(q[0].data(), q[1].data(), q[2].data(), q[3].data(), h_, b, e);
+      VerletPredict(a, h_, b, e);
   }
 }
 
@@ -893,12 +810,8 @@ int DemSystem::Correct(int b, int e, bool predict) {
     const double* im = d == 2 ? iI_.data() : im_.data();
     double* a[6] = {q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data(), q[5].data()};
     const double* f = f_[d].data();
-    if (gear_)
-      chk += (predict ? GearCorrect<true> : GearCorrect<false>)(a[0], a[1], a[2], a[3], a[4], a[5],
-                                                                f, im, 0.5 * h_ * h_, b, e);
-    else
-      chk += (predict ? VerletCorrect<true> : VerletCorrect<false>)(a[0], a[1], a[2], a[3], f, im,
-                                                                    h_, b, e);
+    chk += gear_ ? GearCorrect(a, f, im, 0.5 * h_ * h_, predict, b, e)
+                 : VerletCorrect(a, f, im, h_, predict, b, e);
   }
   return std::isfinite(chk) ? 0 : 1;
 }
@@ -964,14 +877,15 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
     };
     for (int j = 1; j <= n; ++j) {
       const double t = t_start + j * h_;
-      auto t0 = Clock::now();
+      const bool timed = nt > 1;  // busy times for Rebalance
+      auto t0 = timed ? Clock::now() : Clock::time_point();
       guard([&] {
         if (j == 1) Predict(part_[id], part_[id + 1]);  // later: with the previous correction
         me.moved = nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), n_, part_[id], part_[id + 1]);
       });
-      me.busy_disk += Seconds(Clock::now() - t0);
+      if (timed) me.busy_disk += Seconds(Clock::now() - t0);
       if (sync()) return;
-      t0 = Clock::now();
+      if (timed) t0 = Clock::now();
       bool rebuild = false;
       for (int q = 0; q < nt; ++q) rebuild |= work_[q].moved < 0 || work_[q].moved > nl_.Limit2();
       if (rebuild) {  // rare: one thread, the others wait
@@ -989,9 +903,9 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       guard([&] {
         if (PairRange(ppart_[id], ppart_[id + 1])) ReportPairBlowUp(t);
       });
-      me.busy_pair += Seconds(Clock::now() - t0);
+      if (timed) me.busy_pair += Seconds(Clock::now() - t0);
       if (sync()) return;
-      t0 = Clock::now();
+      if (timed) t0 = Clock::now();
       const int b = part_[id], e = part_[id + 1];
       if (!implicit) {
         guard([&] {
@@ -1000,7 +914,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
           if (Correct(b, e, j < n)) ReportNonFinite(t, b, e);
           if (beam) TouchEvents(t, b, e, id);
         });
-        me.busy_disk += Seconds(Clock::now() - t0);
+        if (timed) me.busy_disk += Seconds(Clock::now() - t0);
       } else {  // the contacts are coupled through the compliance: one thread solves them
         guard([&] { DiskForces(t, b, e, id, true, true); });
         if (sync()) return;

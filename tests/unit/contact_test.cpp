@@ -128,68 +128,79 @@ TEST(Hertz2D, DiskBouncingOnRigidBeamReboundsWithRestitution) {
   }
 }
 
-// The DEM step's batched closest-point search (fixed Newton iterations, neighbours only when
-// a bound says they may be closer) against the full search, on a strongly deflected beam
-// with slopes up to 0.06 and 4000 centres within reach, including centres over nodes: the
-// same element, and the point to 1e-15 m (both are Newton to rounding; the residual of the
-// batch's third iteration is below 1e-20 m by its quadratic convergence).
+// The DEM step's batched closest-point search (two Newton iterations with the full search's
+// stopping test, neighbours only when a bound says they may be closer) against the full
+// search, with 4000 centres within reach, including centres over nodes: the same element and
+// the point to 1e-15 m (both are Newton to rounding). On a strongly deflected beam (slopes up
+// to 0.06, curvature radii near the disk radius) most centres need more iterations and go to
+// the full search; for disks resting on a beam bent like the layers' (slopes 1e-4) the batch
+// takes all but the centres over a node.
 TEST(BeamContact, BatchedClosestPointAgreesWithTheFullSearch) {
-  BeamGeometry g = FlatBeam(50);
-  BeamKinematics k;
-  k.u.resize(102);
-  k.v.resize(102);
-  for (int i = 0; i <= 50; ++i) {
-    const double x = g.x[i];
-    k.u[2 * i] = -2e-3 * std::sin(M_PI * x / 0.1) * std::sin(3 * M_PI * x / 0.1);
-    k.u[2 * i + 1] = -2e-3 * M_PI / 0.1 *
-                     (std::cos(M_PI * x / 0.1) * std::sin(3 * M_PI * x / 0.1) +
-                      3 * std::sin(M_PI * x / 0.1) * std::cos(3 * M_PI * x / 0.1));
-    k.v[2 * i] = 0.1 * std::sin(M_PI * x / 0.1);
-    k.v[2 * i + 1] = 0.1 * M_PI / 0.1 * std::cos(M_PI * x / 0.1);
+  for (const double amp : {2e-3, 3e-6}) {
+    BeamGeometry g = FlatBeam(50);
+    BeamKinematics k;
+    k.u.resize(102);
+    k.v.resize(102);
+    for (int i = 0; i <= 50; ++i) {
+      const double x = g.x[i];
+      k.u[2 * i] = -amp * std::sin(M_PI * x / 0.1) * std::sin(3 * M_PI * x / 0.1);
+      k.u[2 * i + 1] = -amp * M_PI / 0.1 *
+                       (std::cos(M_PI * x / 0.1) * std::sin(3 * M_PI * x / 0.1) +
+                        3 * std::sin(M_PI * x / 0.1) * std::cos(3 * M_PI * x / 0.1));
+      k.v[2 * i] = 0.1 * std::sin(M_PI * x / 0.1);
+      k.v[2 * i + 1] = 0.1 * M_PI / 0.1 * std::cos(M_PI * x / 0.1);
+    }
+    BeamSurface bs;
+    bs.Prepare(g, k);
+    const int n = 4000;
+    std::vector<double> px(n), py(n), r(n, 0.625e-3);
+    std::vector<int> idx(n), fb(n);
+    std::mt19937_64 rng(3);
+    // Strongly bent: centres within 0.7 mm of the centreline on either side; bent like the
+    // layers: disks resting on it (centres 0.6 to 0.75 mm above, the reach r + h/2 = 0.75 mm).
+    std::uniform_real_distribution<double> ux(0.0005, 0.0995),
+        uh(amp < 1e-4 ? 0.6e-3 : -0.7e-3, amp < 1e-4 ? 0.75e-3 : 0.7e-3);
+    for (int i = 0; i < n; ++i) {
+      px[i] = i % 10 == 0 ? g.x[1 + (i / 10) % 49] : ux(rng);  // every tenth over a node
+      SurfacePoint sp;
+      PointAt(g, k, px[i], &sp);
+      py[i] = sp.cy + uh(rng);
+      idx[i] = i;
+    }
+    std::vector<int> el(n);
+    std::vector<double> s(n), d2(n), dx(n), dy(n), w(n);
+    const RawPoints raw{el.data(), s.data(), d2.data(), dx.data(), dy.data(), w.data()};
+    const int nf =
+        bs.ClosestBatch(idx.data(), n, px.data(), py.data(), r.data(), 1.25e-4, raw, fb.data());
+    std::vector<char> full(n, 0);
+    for (int k2 = 0; k2 < nf; ++k2) full[fb[k2]] = 1;
+    std::vector<SurfacePoint> out(n);
+    for (int i = 0; i < n; ++i)
+      if (!full[i]) bs.Fill(raw, i, &out[i]);
+    double worst = 0;
+    int checked = 0;
+    for (int i = 0; i < n; ++i) {
+      if (full[i]) continue;
+      SurfacePoint ref;
+      ASSERT_TRUE(bs.Closest(px[i], py[i], r[i] + 1.25e-4, &ref));
+      EXPECT_EQ(out[i].element, ref.element) << i;
+      worst = std::max({worst, std::fabs(out[i].cx - ref.cx), std::fabs(out[i].cy - ref.cy),
+                        std::fabs(out[i].dist - ref.dist)});
+      EXPECT_NEAR(out[i].w_dot, ref.w_dot, 1e-15);
+      for (int q = 0; q < 4; ++q) EXPECT_NEAR(out[i].N[q], ref.N[q], 1e-12);
+      ++checked;
+    }
+    std::printf(
+        "deflection %.0e m: batched closest point for %d of %d centres, %d to the full search, "
+        "largest difference %.2e m\n",
+        amp, checked, n, nf, worst);
+    EXPECT_LE(worst, 1e-15);
+    // The centres over nodes (a tenth) always go to the full search.
+    if (amp < 1e-4)
+      EXPECT_GT(checked, 0.85 * n);  // the batch is the common path
+    else
+      EXPECT_GT(checked, n / 20);  // and still decides some on a strongly bent beam
   }
-  BeamSurface bs;
-  bs.Prepare(g, k);
-  const int n = 4000;
-  std::vector<double> px(n), py(n), r(n, 0.625e-3);
-  std::vector<int> idx(n), fb(n);
-  std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> ux(0.0005, 0.0995), uh(-0.7e-3, 0.7e-3);
-  for (int i = 0; i < n; ++i) {
-    px[i] = i % 10 == 0 ? g.x[1 + (i / 10) % 49] : ux(rng);  // every tenth over a node
-    SurfacePoint sp;
-    PointAt(g, k, px[i], &sp);
-    py[i] = sp.cy + uh(rng);
-    idx[i] = i;
-  }
-  std::vector<int> el(n);
-  std::vector<double> s(n), d2(n), dx(n), dy(n), w(n);
-  const RawPoints raw{el.data(), s.data(), d2.data(), dx.data(), dy.data(), w.data()};
-  const int nf =
-      bs.ClosestBatch(idx.data(), n, px.data(), py.data(), r.data(), 1.25e-4, raw, fb.data());
-  std::vector<char> full(n, 0);
-  for (int k2 = 0; k2 < nf; ++k2) full[fb[k2]] = 1;
-  std::vector<SurfacePoint> out(n);
-  for (int i = 0; i < n; ++i)
-    if (!full[i]) bs.Fill(raw, i, &out[i]);
-  double worst = 0;
-  int checked = 0;
-  for (int i = 0; i < n; ++i) {
-    if (full[i]) continue;
-    SurfacePoint ref;
-    ASSERT_TRUE(bs.Closest(px[i], py[i], r[i] + 1.25e-4, &ref));
-    EXPECT_EQ(out[i].element, ref.element) << i;
-    worst = std::max({worst, std::fabs(out[i].cx - ref.cx), std::fabs(out[i].cy - ref.cy),
-                      std::fabs(out[i].dist - ref.dist)});
-    EXPECT_NEAR(out[i].w_dot, ref.w_dot, 1e-15);
-    for (int q = 0; q < 4; ++q) EXPECT_NEAR(out[i].N[q], ref.N[q], 1e-12);
-    ++checked;
-  }
-  std::printf(
-      "batched closest point: %d of %d centres in the batch, %d to the full search, "
-      "largest difference %.2e m\n",
-      checked, n, nf, worst);
-  EXPECT_LE(worst, 1e-15);
-  EXPECT_GT(checked, n / 2);  // the batch is the common path
 }
 
 TEST(BeamContact, LoadIsContinuousAcrossANodeAndCountedOnce) {

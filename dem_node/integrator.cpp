@@ -1,0 +1,148 @@
+#include "dem_node/integrator.hpp"
+
+#include "dem_node/pair_kernel.hpp"
+
+namespace gleb::dem {
+
+namespace {
+
+// Gear 5th-order corrector coefficients for second-order equations with velocity-dependent
+// forces (SPEC §4; Allen & Tildesley, Poschel & Schwager).
+constexpr double kGear[6] = {3.0 / 16, 251.0 / 360, 1.0, 11.0 / 18, 1.0 / 6, 1.0 / 60};
+
+// The loops over one DOF of disks [b, e); restrict parameters (not locals), so that GCC
+// vectorizes them.
+inline __attribute__((always_inline)) void GearPredictLoop(
+    double* __restrict q0, double* __restrict q1, double* __restrict q2, double* __restrict q3,
+    double* __restrict q4, const double* __restrict q5, int b, int e) {
+  // Taylor series in the scaled derivatives (Pascal triangle).
+  for (int i = b; i < e; ++i) {
+    const double r1 = q1[i], r2 = q2[i], r3 = q3[i], r4 = q4[i], r5 = q5[i];
+    q0[i] += r1 + r2 + r3 + r4 + r5;
+    q1[i] = r1 + (2 * r2 + 3 * r3 + 4 * r4 + 5 * r5);
+    q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
+    q3[i] = r3 + (4 * r4 + 10 * r5);
+    q4[i] = r4 + 5 * r5;
+  }
+}
+// Returns a sum of 0 * (every position and velocity): not finite iff one of them is. The
+// omp simd reduction lets the loop vectorize (the order of adding zeros does not matter).
+// kPredict: then the next step's predictor on the corrected values, in the same pass (the
+// same operations as GearPredict, so the same numbers, with the arrays streamed once).
+template <bool kPredict>
+inline __attribute__((always_inline)) double GearCorrectLoop(
+    double* __restrict q0, double* __restrict q1, double* __restrict q2, double* __restrict q3,
+    double* __restrict q4, double* __restrict q5, const double* __restrict f,
+    const double* __restrict im, double s, int b, int e) {
+  double c = 0;
+#pragma omp simd reduction(+ : c)
+  for (int i = b; i < e; ++i) {
+    const double corr = f[i] * im[i] * s - q2[i];
+    const double r0 = q0[i] + kGear[0] * corr, r1 = q1[i] + kGear[1] * corr;
+    const double r2 = q2[i] + kGear[2] * corr, r3 = q3[i] + kGear[3] * corr;
+    const double r4 = q4[i] + kGear[4] * corr, r5 = q5[i] + kGear[5] * corr;
+    c += r0 * 0.0 + r1 * 0.0;
+    if constexpr (kPredict) {
+      q0[i] = r0 + (r1 + r2 + r3 + r4 + r5);
+      q1[i] = r1 + (2 * r2 + 3 * r3 + 4 * r4 + 5 * r5);
+      q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
+      q3[i] = r3 + (4 * r4 + 10 * r5);
+      q4[i] = r4 + 5 * r5;
+    } else {
+      q0[i] = r0, q1[i] = r1, q2[i] = r2, q3[i] = r3, q4[i] = r4;
+    }
+    q5[i] = r5;
+  }
+  return c;
+}
+// Velocity Verlet; velocity-dependent forces see the predicted velocity v + a h.
+inline __attribute__((always_inline)) void VerletPredictLoop(double* __restrict q0,
+                                                             double* __restrict q1,
+                                                             const double* __restrict q2,
+                                                             double* __restrict q3, double h, int b,
+                                                             int e) {
+  const double hh = 0.5 * h * h;
+  for (int i = b; i < e; ++i) {
+    q0[i] += h * q1[i] + hh * q2[i];
+    q3[i] = q1[i];  // keep v_n
+    q1[i] += h * q2[i];
+  }
+}
+template <bool kPredict>
+inline __attribute__((always_inline)) double VerletCorrectLoop(
+    double* __restrict q0, double* __restrict q1, double* __restrict q2, double* __restrict q3,
+    const double* __restrict f, const double* __restrict im, double h, int b, int e) {
+  const double hh = 0.5 * h * h;
+  double c = 0;
+#pragma omp simd reduction(+ : c)
+  for (int i = b; i < e; ++i) {
+    const double a = f[i] * im[i];
+    const double v = q3[i] + 0.5 * h * (q2[i] + a);
+    c += q0[i] * 0.0 + v * 0.0;
+    q2[i] = a;
+    if constexpr (kPredict) {  // as VerletPredict
+      q0[i] += h * v + hh * a;
+      q3[i] = v;
+      q1[i] = v + h * a;
+    } else {
+      q1[i] = v;
+    }
+  }
+  return c;
+}
+
+// Each loop for the generic ISA, AVX2 and AVX-512 (the arithmetic is inlined into each).
+#define GLEB_ISAS(RET, NAME, PARAMS, CALL)                                \
+  RET NAME##_generic PARAMS { return CALL; }                              \
+  __attribute__((target("avx2"))) RET NAME##_avx2 PARAMS { return CALL; } \
+  __attribute__((target("avx512f,avx512dq,avx512vl"))) RET NAME##_avx512 PARAMS { return CALL; }
+#define GLEB_Q6 double *q0, double *q1, double *q2, double *q3, double *q4, double *q5
+#define GLEB_Q4 double *q0, double *q1, double *q2, double *q3
+GLEB_ISAS(void, GearP, (GLEB_Q6, int b, int e), GearPredictLoop(q0, q1, q2, q3, q4, q5, b, e))
+GLEB_ISAS(void, VerletP, (GLEB_Q4, double h, int b, int e),
+          VerletPredictLoop(q0, q1, q2, q3, h, b, e))
+GLEB_ISAS(double, GearC0, (GLEB_Q6, const double* f, const double* im, double s, int b, int e),
+          GearCorrectLoop<false>(q0, q1, q2, q3, q4, q5, f, im, s, b, e))
+GLEB_ISAS(double, GearC1, (GLEB_Q6, const double* f, const double* im, double s, int b, int e),
+          GearCorrectLoop<true>(q0, q1, q2, q3, q4, q5, f, im, s, b, e))
+GLEB_ISAS(double, VerletC0, (GLEB_Q4, const double* f, const double* im, double h, int b, int e),
+          VerletCorrectLoop<false>(q0, q1, q2, q3, f, im, h, b, e))
+GLEB_ISAS(double, VerletC1, (GLEB_Q4, const double* f, const double* im, double h, int b, int e),
+          VerletCorrectLoop<true>(q0, q1, q2, q3, f, im, h, b, e))
+#undef GLEB_Q4
+#undef GLEB_Q6
+#undef GLEB_ISAS
+
+template <class F>
+F Pick(F generic, F avx2, F avx512) {
+  const int isa = DemIsa();
+  return isa == 2 ? avx512 : isa == 1 ? avx2 : generic;
+}
+
+}  // namespace
+
+void GearPredict(double* const q[6], int b, int e) {
+  static const auto fn = Pick(GearP_generic, GearP_avx2, GearP_avx512);
+  fn(q[0], q[1], q[2], q[3], q[4], q[5], b, e);
+}
+
+void VerletPredict(double* const q[4], double h, int b, int e) {
+  static const auto fn = Pick(VerletP_generic, VerletP_avx2, VerletP_avx512);
+  fn(q[0], q[1], q[2], q[3], h, b, e);
+}
+
+double GearCorrect(double* const q[6], const double* f, const double* im, double s, bool predict,
+                   int b, int e) {
+  static const auto c0 = Pick(GearC0_generic, GearC0_avx2, GearC0_avx512);
+  static const auto c1 = Pick(GearC1_generic, GearC1_avx2, GearC1_avx512);
+  return (predict ? c1 : c0)(q[0], q[1], q[2], q[3], q[4], q[5], f, im, s, b, e);
+}
+
+double VerletCorrect(double* const q[4], const double* f, const double* im, double h, bool predict,
+                     int b, int e) {
+  static const auto c0 = Pick(VerletC0_generic, VerletC0_avx2, VerletC0_avx512);
+  static const auto c1 = Pick(VerletC1_generic, VerletC1_avx2, VerletC1_avx512);
+  return (predict ? c1 : c0)(q[0], q[1], q[2], q[3], f, im, h, b, e);
+}
+
+}  // namespace gleb::dem

@@ -1,0 +1,19 @@
+#pragma once
+/// The integrators' loops over disks [b, e) of one degree of freedom (SPEC §4): Gear's 5th-order
+/// predictor-corrector in scaled derivatives q = (r0..r5), velocity Verlet with
+/// q = (x, v, a, v_n). Built for the generic ISA, AVX2 and AVX-512 and picked like the contact
+/// loops (DemIsa); integrator.cpp has no FMA contraction, so every build gives the same numbers.
+
+namespace gleb::dem {
+
+void GearPredict(double* const q[6], int b, int e);
+/// The corrector with force f and inverse inertia im (s = h^2 / 2); predict: then the next
+/// step's predictor in the same pass (the same operations as GearPredict). Returns a sum that
+/// is finite iff every corrected position and velocity is.
+double GearCorrect(double* const q[6], const double* f, const double* im, double s, bool predict,
+                   int b, int e);
+void VerletPredict(double* const q[4], double h, int b, int e);
+double VerletCorrect(double* const q[4], const double* f, const double* im, double h, bool predict,
+                     int b, int e);
+
+}  // namespace gleb::dem
