@@ -29,7 +29,9 @@ std::string Set(std::string s, const std::string& key_line_prefix, const std::st
 }
 
 // One benchmark case: a settled layer, timed in chunks interleaved with the other cases, so
-// that a slow spell of this shared machine hits every case alike.
+// that a slow spell of this shared machine hits every case alike. The host slows one core or
+// the other by up to a third for milliseconds at a time; the best of many short chunks is the
+// machine's speed, the median shows the spread.
 struct Case {
   int disks, threads;
   bool rolling;
@@ -84,7 +86,7 @@ struct Case {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int steps = 10000, settle = 20000, repeat = 5, only_disks = 0, only_threads = 0, only_roll = -1;
+  int steps = 5000, settle = 20000, repeat = 9, only_disks = 0, only_threads = 0, only_roll = -1;
   std::string integ = "gear5", src = GLEB_SOURCE_DIR;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--steps")) steps = std::atoi(argv[i + 1]);
