@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "dem_node/beam_lane.hpp"
-#include "dem_node/pair_kernel.hpp"
+#include "dem_node/isa.hpp"
 
 namespace gleb::dem {
 
@@ -122,17 +122,7 @@ double Bounds(const double* __restrict x, const double* __restrict q, const doub
 }  // namespace
 
 void BeamSurface::Prepare(const BeamGeometry& g, const BeamKinematics& k) {
-  SetGeometry(g);
-  const int ne = g.num_nodes() - 1;
-  if (ne < 1) {
-    top_ = -std::numeric_limits<double>::infinity();
-    return;
-  }
-  const double* x = g.x.data();
-  Cubics(x, k.u.data(), c_.data(), 8, ne);
-  Cubics(x, k.v.data(), c_.data() + 4, 8, ne);
-  tau_ = 0;
-  top_ = Bounds(x, k.u.data(), nullptr, wmax_.data(), wn_.data(), ne);
+  PrepareWindow(g, k.u, k.v, 0, 0);
 }
 
 void BeamSurface::PrepareWindow(const BeamGeometry& g, const Eigen::VectorXd& u0,
@@ -195,11 +185,7 @@ inline __attribute__((always_inline)) void BatchNewton(const BatchArgs& a, int m
     wo[k] = lp.w;
   }
 }
-void BatchGeneric(const BatchArgs& a, int m) { BatchNewton(a, m); }
-__attribute__((target("avx2"))) void BatchAvx2(const BatchArgs& a, int m) { BatchNewton(a, m); }
-__attribute__((target("avx512f,avx512dq,avx512vl"))) void BatchAvx512(const BatchArgs& a, int m) {
-  BatchNewton(a, m);
-}
+GLEB_ISA_VARIANTS(void, Batch, (const BatchArgs& a, int m), BatchNewton(a, m))
 
 }  // namespace
 
@@ -223,8 +209,8 @@ int BeamSurface::ClosestBatch(const int* idx, int m, const double* px, const dou
   }
   // The flags go into `fallback` itself, which is then compacted in place (nf <= k).
   const BatchArgs a{idx, px, py, r, r_add, lane_geometry(), out, fallback};
-  static const int isa = DemIsa();
-  (isa == 2 ? BatchAvx512 : isa == 1 ? BatchAvx2 : BatchGeneric)(a, m);
+  static const auto batch = PickIsa(Batch_generic, Batch_avx2, Batch_avx512);
+  batch(a, m);
   for (int k = 0; k < m; ++k)
     if (fallback[k]) fallback[nf++] = k;
   return nf;

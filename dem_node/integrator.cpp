@@ -1,6 +1,6 @@
 #include "dem_node/integrator.hpp"
 
-#include "dem_node/pair_kernel.hpp"
+#include "dem_node/isa.hpp"
 
 namespace gleb::dem {
 
@@ -92,56 +92,50 @@ inline __attribute__((always_inline)) double VerletCorrectLoop(
 }
 
 // Each loop for the generic ISA, AVX2 and AVX-512 (the arithmetic is inlined into each).
-#define GLEB_ISAS(RET, NAME, PARAMS, CALL)                                \
-  RET NAME##_generic PARAMS { return CALL; }                              \
-  __attribute__((target("avx2"))) RET NAME##_avx2 PARAMS { return CALL; } \
-  __attribute__((target("avx512f,avx512dq,avx512vl"))) RET NAME##_avx512 PARAMS { return CALL; }
 #define GLEB_Q6 double *q0, double *q1, double *q2, double *q3, double *q4, double *q5
 #define GLEB_Q4 double *q0, double *q1, double *q2, double *q3
-GLEB_ISAS(void, GearP, (GLEB_Q6, int b, int e), GearPredictLoop(q0, q1, q2, q3, q4, q5, b, e))
-GLEB_ISAS(void, VerletP, (GLEB_Q4, double h, int b, int e),
-          VerletPredictLoop(q0, q1, q2, q3, h, b, e))
-GLEB_ISAS(double, GearC0, (GLEB_Q6, const double* f, const double* im, double s, int b, int e),
-          GearCorrectLoop<false>(q0, q1, q2, q3, q4, q5, f, im, s, b, e))
-GLEB_ISAS(double, GearC1, (GLEB_Q6, const double* f, const double* im, double s, int b, int e),
-          GearCorrectLoop<true>(q0, q1, q2, q3, q4, q5, f, im, s, b, e))
-GLEB_ISAS(double, VerletC0, (GLEB_Q4, const double* f, const double* im, double h, int b, int e),
-          VerletCorrectLoop<false>(q0, q1, q2, q3, f, im, h, b, e))
-GLEB_ISAS(double, VerletC1, (GLEB_Q4, const double* f, const double* im, double h, int b, int e),
-          VerletCorrectLoop<true>(q0, q1, q2, q3, f, im, h, b, e))
+GLEB_ISA_VARIANTS(void, GearP, (GLEB_Q6, int b, int e),
+                  GearPredictLoop(q0, q1, q2, q3, q4, q5, b, e))
+GLEB_ISA_VARIANTS(void, VerletP, (GLEB_Q4, double h, int b, int e),
+                  VerletPredictLoop(q0, q1, q2, q3, h, b, e))
+GLEB_ISA_VARIANTS(double, GearC0,
+                  (GLEB_Q6, const double* f, const double* im, double s, int b, int e),
+                  GearCorrectLoop<false>(q0, q1, q2, q3, q4, q5, f, im, s, b, e))
+GLEB_ISA_VARIANTS(double, GearC1,
+                  (GLEB_Q6, const double* f, const double* im, double s, int b, int e),
+                  GearCorrectLoop<true>(q0, q1, q2, q3, q4, q5, f, im, s, b, e))
+GLEB_ISA_VARIANTS(double, VerletC0,
+                  (GLEB_Q4, const double* f, const double* im, double h, int b, int e),
+                  VerletCorrectLoop<false>(q0, q1, q2, q3, f, im, h, b, e))
+GLEB_ISA_VARIANTS(double, VerletC1,
+                  (GLEB_Q4, const double* f, const double* im, double h, int b, int e),
+                  VerletCorrectLoop<true>(q0, q1, q2, q3, f, im, h, b, e))
 #undef GLEB_Q4
 #undef GLEB_Q6
-#undef GLEB_ISAS
-
-template <class F>
-F Pick(F generic, F avx2, F avx512) {
-  const int isa = DemIsa();
-  return isa == 2 ? avx512 : isa == 1 ? avx2 : generic;
-}
 
 }  // namespace
 
 void GearPredict(double* const q[6], int b, int e) {
-  static const auto fn = Pick(GearP_generic, GearP_avx2, GearP_avx512);
+  static const auto fn = PickIsa(GearP_generic, GearP_avx2, GearP_avx512);
   fn(q[0], q[1], q[2], q[3], q[4], q[5], b, e);
 }
 
 void VerletPredict(double* const q[4], double h, int b, int e) {
-  static const auto fn = Pick(VerletP_generic, VerletP_avx2, VerletP_avx512);
+  static const auto fn = PickIsa(VerletP_generic, VerletP_avx2, VerletP_avx512);
   fn(q[0], q[1], q[2], q[3], h, b, e);
 }
 
 double GearCorrect(double* const q[6], const double* f, const double* im, double s, bool predict,
                    int b, int e) {
-  static const auto c0 = Pick(GearC0_generic, GearC0_avx2, GearC0_avx512);
-  static const auto c1 = Pick(GearC1_generic, GearC1_avx2, GearC1_avx512);
+  static const auto c0 = PickIsa(GearC0_generic, GearC0_avx2, GearC0_avx512);
+  static const auto c1 = PickIsa(GearC1_generic, GearC1_avx2, GearC1_avx512);
   return (predict ? c1 : c0)(q[0], q[1], q[2], q[3], q[4], q[5], f, im, s, b, e);
 }
 
 double VerletCorrect(double* const q[4], const double* f, const double* im, double h, bool predict,
                      int b, int e) {
-  static const auto c0 = Pick(VerletC0_generic, VerletC0_avx2, VerletC0_avx512);
-  static const auto c1 = Pick(VerletC1_generic, VerletC1_avx2, VerletC1_avx512);
+  static const auto c0 = PickIsa(VerletC0_generic, VerletC0_avx2, VerletC0_avx512);
+  static const auto c1 = PickIsa(VerletC1_generic, VerletC1_avx2, VerletC1_avx512);
   return (predict ? c1 : c0)(q[0], q[1], q[2], q[3], f, im, h, b, e);
 }
 

@@ -11,15 +11,8 @@ namespace {
 
 // Each combination twice: for the baseline ISA and for AVX2 (target attribute: the law code is
 // inlined into each, so no AVX2 instruction leaks into code the generic path calls).
-#define GLEB_PAIR_RANGE(NAME, N, T, R, U)                                                          \
-  int NAME##_generic(const PairArgs& a, int b, int e) { return PairRange<N, T, R, U>(a, b, e); }   \
-  __attribute__((target("avx2"))) int NAME##_avx2(const PairArgs& a, int b, int e) {               \
-    return PairRange<N, T, R, U>(a, b, e);                                                         \
-  }                                                                                                \
-  __attribute__((target("avx512f,avx512dq,avx512vl"))) int NAME##_avx512(const PairArgs& a, int b, \
-                                                                         int e) {                  \
-    return PairRange<N, T, R, U>(a, b, e);                                                         \
-  }
+#define GLEB_PAIR_RANGE(NAME, N, T, R, U) \
+  GLEB_ISA_VARIANTS(int, NAME, (const PairArgs& a, int b, int e), (PairRange<N, T, R, U>(a, b, e)))
 #define GLEB_PAIR_RANGES(NAME, N, T, R) \
   GLEB_PAIR_RANGE(NAME##_p, N, T, R, false) GLEB_PAIR_RANGE(NAME##_u, N, T, R, true)
 GLEB_PAIR_RANGES(h_n_0, HertzNormal, NoTangential, false)
@@ -37,15 +30,8 @@ GLEB_PAIR_RANGES(l_l_1, LinearNormal, LinearTangential, true)
 #undef GLEB_PAIR_RANGES
 #undef GLEB_PAIR_RANGE
 
-#define GLEB_BEAM_RANGE(NAME, N, T, C)                                                       \
-  void NAME##_generic(const BeamArgs& a, int m) { BeamRange<N, T, C>(a, m); }                \
-  __attribute__((target("avx2"))) void NAME##_avx2(const BeamArgs& a, int m) {               \
-    BeamRange<N, T, C>(a, m);                                                                \
-  }                                                                                          \
-  __attribute__((target("avx512f,avx512dq,avx512vl"))) void NAME##_avx512(const BeamArgs& a, \
-                                                                          int m) {           \
-    BeamRange<N, T, C>(a, m);                                                                \
-  }
+#define GLEB_BEAM_RANGE(NAME, N, T, C) \
+  GLEB_ISA_VARIANTS(void, NAME, (const BeamArgs& a, int m), (BeamRange<N, T, C>(a, m)))
 GLEB_BEAM_RANGE(beam_h_n_g, HertzNormal, NoTangential, false)
 GLEB_BEAM_RANGE(beam_h_m_g, HertzNormal, MindlinTangential, false)
 GLEB_BEAM_RANGE(beam_h_l_g, HertzNormal, LinearTangential, false)

@@ -9,6 +9,7 @@
 
 #include "dem_node/beam_surface.hpp"
 #include "dem_node/contact_models.hpp"
+#include "dem_node/isa.hpp"
 
 namespace gleb::dem {
 
@@ -219,9 +220,6 @@ BeamLaneFn SelectBeamLane(const std::string& normal, const std::string& tangenti
 /// uniform: every disk alike, the pair constants are PairArgs::u_* (no per-pair arrays).
 PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll,
                             bool uniform);
-/// The instruction set the DEM kernels use: 0 generic x86-64, 1 AVX2, 2 AVX-512 (the best the
-/// CPU has, or lower if GLEB_DEM_ISA = generic | avx2 says so).
-int DemIsa();
 /// Which build SelectPairRange picks: "generic", "avx2" or "avx512".
 const char* PairRangeIsa();
 
