@@ -467,25 +467,10 @@ void DemSystem::Gather(int b, int e) {
 }
 
 void DemSystem::Finish(int b, int e) {
-  double* __restrict fy = f_[1].data();
-  const double* __restrict m = m_.data();
-  const double g = g_;
-  for (int i = b; i < e; ++i) fy[i] -= m[i] * g;  // gravity (SPEC §1, paper eq. 1)
-  if (!kernel_->roll) return;
-  // Rolling resistance (SPEC §2, paper eq. 10), capped so that it cannot reverse the spin
-  // within one step (it brings w to zero at most): no chatter at rest, no reversal.
-  double* __restrict tq = f_[2].data();
-  const double* __restrict w = q_[2][1].data();
-  const double* __restrict r = r_.data();
-  const double* __restrict fns = fn_sum_.data();
-  const double* __restrict iI = iI_.data();
-  const double mu_r = mc_.mu_r, h = h_, vs = gear_ ? 1.0 / h_ : 1.0;
-  for (int i = b; i < e; ++i) {
-    const double wi = w[i] * vs;
-    const double mr = mu_r * r[i] * fns[i];
-    const double cap = std::fabs(wi) / (iI[i] * h);
-    tq[i] -= wi != 0 ? std::copysign(std::min(mr, cap), wi) : 0.0;
-  }
+  Gravity(f_[1].data(), m_.data(), g_, b, e);  // SPEC §1, paper eq. 1
+  if (kernel_->roll)
+    RollingResistance(f_[2].data(), q_[2][1].data(), r_.data(), fn_sum_.data(), iI_.data(),
+                      mc_.mu_r, h_, gear_ ? 1.0 / h_ : 1.0, b, e);
 }
 
 void DemSystem::DiskForces(double t, int b, int e, int id, bool beam, bool implicit) {

@@ -1,5 +1,8 @@
 #include "dem_node/integrator.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "dem_node/isa.hpp"
 
 namespace gleb::dem {
@@ -91,6 +94,25 @@ inline __attribute__((always_inline)) double VerletCorrectLoop(
   return c;
 }
 
+inline __attribute__((always_inline)) void GravityLoop(double* __restrict fy,
+                                                       const double* __restrict m, double g, int b,
+                                                       int e) {
+  for (int i = b; i < e; ++i) fy[i] -= m[i] * g;
+}
+inline __attribute__((always_inline)) void RollingLoop(double* __restrict tq,
+                                                       const double* __restrict w,
+                                                       const double* __restrict r,
+                                                       const double* __restrict fns,
+                                                       const double* __restrict iI, double mu_r,
+                                                       double h, double vs, int b, int e) {
+  for (int i = b; i < e; ++i) {
+    const double wi = w[i] * vs;
+    const double mr = mu_r * r[i] * fns[i];
+    const double cap = std::fabs(wi) / (iI[i] * h);
+    tq[i] -= wi != 0 ? std::copysign(std::min(mr, cap), wi) : 0.0;
+  }
+}
+
 // Each loop for the generic ISA, AVX2 and AVX-512 (the arithmetic is inlined into each).
 #define GLEB_Q6 double *q0, double *q1, double *q2, double *q3, double *q4, double *q5
 #define GLEB_Q4 double *q0, double *q1, double *q2, double *q3
@@ -110,6 +132,12 @@ GLEB_ISA_VARIANTS(double, VerletC0,
 GLEB_ISA_VARIANTS(double, VerletC1,
                   (GLEB_Q4, const double* f, const double* im, double h, int b, int e),
                   VerletCorrectLoop<true>(q0, q1, q2, q3, f, im, h, b, e))
+GLEB_ISA_VARIANTS(void, Grav, (double* fy, const double* m, double g, int b, int e),
+                  GravityLoop(fy, m, g, b, e))
+GLEB_ISA_VARIANTS(void, Roll,
+                  (double* tq, const double* w, const double* r, const double* fns,
+                   const double* iI, double mu_r, double h, double vs, int b, int e),
+                  RollingLoop(tq, w, r, fns, iI, mu_r, h, vs, b, e))
 #undef GLEB_Q4
 #undef GLEB_Q6
 
@@ -137,6 +165,17 @@ double VerletCorrect(double* const q[4], const double* f, const double* im, doub
   static const auto c0 = PickIsa(VerletC0_generic, VerletC0_avx2, VerletC0_avx512);
   static const auto c1 = PickIsa(VerletC1_generic, VerletC1_avx2, VerletC1_avx512);
   return (predict ? c1 : c0)(q[0], q[1], q[2], q[3], f, im, h, b, e);
+}
+
+void Gravity(double* fy, const double* m, double g, int b, int e) {
+  static const auto fn = PickIsa(Grav_generic, Grav_avx2, Grav_avx512);
+  fn(fy, m, g, b, e);
+}
+
+void RollingResistance(double* tq, const double* w, const double* r, const double* fn_sum,
+                       const double* inv_inertia, double mu_r, double h, double vs, int b, int e) {
+  static const auto fn = PickIsa(Roll_generic, Roll_avx2, Roll_avx512);
+  fn(tq, w, r, fn_sum, inv_inertia, mu_r, h, vs, b, e);
 }
 
 }  // namespace gleb::dem

@@ -16,4 +16,12 @@ void VerletPredict(double* const q[4], double h, int b, int e);
 double VerletCorrect(double* const q[4], const double* f, const double* im, double h, bool predict,
                      int b, int e);
 
+/// fy -= m g.
+void Gravity(double* fy, const double* m, double g, int b, int e);
+/// Rolling resistance (SPEC §2, paper eq. 10) on the torque tq: mu_r R sum|Fn| against the
+/// spin w (times vs: the rate's scale), capped so that it cannot reverse the spin within one
+/// step h (it brings w to zero at most): no chatter at rest, no reversal.
+void RollingResistance(double* tq, const double* w, const double* r, const double* fn_sum,
+                       const double* inv_inertia, double mu_r, double h, double vs, int b, int e);
+
 }  // namespace gleb::dem
