@@ -50,6 +50,9 @@ struct alignas(64) DemSystem::Work {
   std::vector<ContactEvent> events;
   std::exception_ptr err;
   std::atomic<int> err_phase{std::numeric_limits<int>::max()};  ///< phase of err, if any
+  /// Two threads: the pairs not yet taken this step, [lo, hi) packed as hi << 32 | lo (in
+  /// work_[0] only; see ClaimPairs).
+  alignas(64) std::atomic<uint64_t> pairs_left{0};
 };
 
 /// One model combination: the disk–disk pair loop, the wall loop and the beam's contact law.
@@ -878,6 +881,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
           guard([&] {
             if (j > 1) finish_step(j - 1);
             MaybeRebuild(1);
+            ResetPairClaims();
             prepare(j);
           });
         if (sync()) return;
@@ -886,11 +890,12 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
         if (id == nt - 1 && j > 1) guard([&] { finish_step(j - 1); });
       }
       guard([&] {
-        if (PairRange(ppart_[id], ppart_[id + 1])) ReportPairBlowUp(t);
+        if (nt == 2 ? ClaimPairs(id) : PairRange(ppart_[id], ppart_[id + 1])) ReportPairBlowUp(t);
       });
       if (timed) me.busy_pair += Seconds(Clock::now() - t0);
       if (sync()) return;
       if (timed) t0 = Clock::now();
+      if (id == 0 && nt == 2) ResetPairClaims();  // for the next step (all claims are done)
       const int b = part_[id], e = part_[id + 1];
       if (!implicit) {
         guard([&] {
@@ -913,6 +918,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       }
     }
   };
+  ResetPairClaims();
   if (th == 1) {
     body(0, 1, [] {});  // no OpenMP region at all
   } else {
@@ -947,6 +953,43 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
   if (th > 1)
     std::stable_sort(events_.begin() + e0, events_.end(),
                      [](const ContactEvent& a, const ContactEvent& b) { return a.time < b.time; });
+}
+
+void DemSystem::ResetPairClaims() {
+  work_[0].pairs_left.store(static_cast<uint64_t>(nl_.num_pairs()) << 32,
+                            std::memory_order_relaxed);
+}
+
+int DemSystem::ClaimPairs(int id) {
+  // Thread 0 takes pairs from the front, thread 1 from the back: first its share of the
+  // partition less a margin, then chunks of 64 until the two meet, so that a thread slowed
+  // for a while (by the host) leaves the middle pairs to the other. Chunk edges stay on
+  // multiples of 8 (no shared cache lines); every pair is evaluated once, whoever takes it,
+  // so the numbers do not change.
+  std::atomic<uint64_t>& left = work_[0].pairs_left;
+  const int np = nl_.num_pairs(), margin = std::max(64, np / 16) / 8 * 8;
+  int bad = 0;
+  bool first = true;
+  uint64_t c = left.load(std::memory_order_acquire);
+  for (;;) {
+    const int lo = static_cast<int>(c & 0xffffffffu), hi = static_cast<int>(c >> 32);
+    if (lo >= hi) break;
+    int kb, ke;
+    if (id == 0) {
+      kb = lo;
+      ke = std::min(hi, first ? std::max(lo + 64, ppart_[1] - margin) / 8 * 8 : lo + 64);
+    } else {
+      ke = hi;
+      kb = std::max(lo, (first ? std::min(hi - 64, ppart_[1] + margin) : hi - 64) / 8 * 8);
+    }
+    const uint64_t next = id == 0 ? (static_cast<uint64_t>(hi) << 32) | static_cast<uint32_t>(ke)
+                                  : (static_cast<uint64_t>(kb) << 32) | static_cast<uint32_t>(lo);
+    if (!left.compare_exchange_weak(c, next, std::memory_order_acq_rel)) continue;
+    first = false;
+    bad |= PairRange(kb, ke);
+    c = left.load(std::memory_order_acquire);
+  }
+  return bad;
 }
 
 void DemSystem::ReportNonFinite(double t, int b, int e) const {

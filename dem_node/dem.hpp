@@ -123,6 +123,8 @@ class DemSystem {
   // The phases of a step over disks [b, e) or pairs [kb, ke).
   void Predict(int b, int e);
   int PairRange(int kb, int ke);  ///< nonzero: some pair overlaps beyond its limit
+  int ClaimPairs(int id);         ///< two threads: PairRange over the pairs this one takes
+  void ResetPairClaims();
   void Gather(int b, int e);
   /// Pair sums, walls and disk–beam contacts of disks [b, e) by thread `id` (per-disk outputs
   /// only; Tally sums them). implicit: only the beam search (CompliantBeam does the rest).
