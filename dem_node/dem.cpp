@@ -483,38 +483,6 @@ void DemSystem::DiskForces(double t, int b, int e, int id, bool beam, bool impli
   if (beam) BeamBlock(t, b, e, id, implicit);
 }
 
-template <bool kContiguous>
-int DemSystem::AddBeamForces(const BeamArgs& a, int m) {
-  const int* __restrict idx = a.disk;
-  double* __restrict f0 = f_[0].data();
-  double* __restrict f1 = f_[1].data();
-  double* __restrict f2 = f_[2].data();
-  double* __restrict fns = fn_sum_.data();
-  char* __restrict touch = beam_touch_.data();
-  const double* __restrict r = r_.data();
-  const double* __restrict mo = beam_max_overlap_.data();
-  const double* __restrict fx = a.fx;
-  const double* __restrict fy = a.fy;
-  const double* __restrict ft = a.ft;
-  const double* __restrict fn = a.fn;
-  const double* __restrict xi = a.xi;
-  const int* __restrict on = a.on;
-  const double lim = scene_.dem.max_overlap_fraction;
-  const int i0 = a.i0;
-  int bad = 0;
-#pragma GCC ivdep
-  for (int k = 0; k < m; ++k) {
-    const int i = kContiguous ? i0 + k : idx[k];
-    f0[i] += fx[k];
-    f1[i] += fy[k];
-    f2[i] -= r[i] * ft[k];
-    fns[i] += std::fabs(fn[k]);
-    touch[i] = static_cast<char>(on[k]);
-    bad |= on[k] & ((xi[k] > r[i] * lim) | (xi[k] >= mo[i]));
-  }
-  return bad;
-}
-
 void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
   // The block's candidates (slots [b, e) of the scratch), their closest points in one batch,
   // then both laws in one vectorized batch; only the contacts are written back, per disk.
@@ -562,8 +530,12 @@ void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
   a.l0 = bc_ld_[0].data() + b, a.l1 = bc_ld_[1].data() + b;
   a.l2 = bc_ld_[2].data() + b, a.l3 = bc_ld_[3].data() + b;
   a.full = bc_fb_.data() + b;
+  // The forces on the disks are added by the kernel (zero off contact); the sums for the beam
+  // are Tally's.
+  a.f0 = f_[0].data(), a.f1 = f_[1].data(), a.f2 = f_[2].data(), a.fns = fn_sum_.data();
+  a.xmax = beam_max_overlap_.data(), a.lim = scene_.dem.max_overlap_fraction;
   const bool batch = a.g.ne > 0;  // a uniform mesh
-  if (batch) (a.disk ? kernel_->beam : kernel_->beam_contiguous)(a, m);
+  int bad = batch ? (a.disk ? kernel_->beam : kernel_->beam_contiguous)(a, m) : 0;
   for (int k = 0; k < m; ++k) {
     if (batch && !a.full[k]) continue;
     // The full search for this one (a neighbour element may be closer, ...).
@@ -571,11 +543,9 @@ void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
     int el;
     double s, d2, dx, dy, w;
     surf_.ClosestRaw(x[i], y[i], r_[i] + ht, RawPoints{&el, &s, &d2, &dx, &dy, &w}, 0);
-    kernel_->beam_lane(a, k, el, s, w, d2, dx, dy);
+    bad |= kernel_->beam_lane(a, k, el, s, w, d2, dx, dy);
   }
-  // The forces on the disks (zero off contact; |Fn| is summed even without rolling
-  // resistance, which then ignores it); the sums for the beam are Tally's.
-  const int bad = a.disk ? AddBeamForces<false>(a, m) : AddBeamForces<true>(a, m);
+  for (int k = 0; k < m; ++k) beam_touch_[idx[k]] = static_cast<char>(a.on[k]);
   const double lim = scene_.dem.max_overlap_fraction;
   if (bad)
     for (int k = 0; k < m; ++k) {

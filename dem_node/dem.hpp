@@ -130,9 +130,6 @@ class DemSystem {
   /// only; Tally sums them). implicit: only the beam search (CompliantBeam does the rest).
   void DiskForces(double t, int b, int e, int id, bool beam, bool implicit);
   void BeamBlock(double t, int b, int e, int id, bool implicit);
-  /// The kernel's forces onto the disks; nonzero if some overlap is beyond its limit.
-  template <bool kContiguous>
-  int AddBeamForces(const BeamArgs& a, int m);
   void CompliantBeam(double t);  ///< the disk–beam contacts against the FEM's compliance
   void Finish(int b, int e);     ///< gravity, rolling resistance
   /// Nonzero iff some position or velocity is not finite; predict: then the next step's

@@ -31,7 +31,7 @@ GLEB_PAIR_RANGES(l_l_1, LinearNormal, LinearTangential, true)
 #undef GLEB_PAIR_RANGE
 
 #define GLEB_BEAM_RANGE(NAME, N, T, C) \
-  GLEB_ISA_VARIANTS(void, NAME, (const BeamArgs& a, int m), (BeamRange<N, T, C>(a, m)))
+  GLEB_ISA_VARIANTS(int, NAME, (const BeamArgs& a, int m), (BeamRange<N, T, C>(a, m)))
 GLEB_BEAM_RANGE(beam_h_n_g, HertzNormal, NoTangential, false)
 GLEB_BEAM_RANGE(beam_h_m_g, HertzNormal, MindlinTangential, false)
 GLEB_BEAM_RANGE(beam_h_l_g, HertzNormal, LinearTangential, false)

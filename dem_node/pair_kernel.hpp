@@ -117,17 +117,24 @@ struct BeamArgs {
   int* on;
   double *l0, *l1, *l2, *l3;
   int* full;
+  // Per disk: the force, torque and sum of |Fn| (the contact's are added: zero off contact),
+  // and where the law ends (with lim R, the overlap limit: beyond either is a blow-up).
+  double *f0, *f1, *f2, *fns;
+  const double* xmax;
+  double lim;
 };
 
 /// One candidate k (disk i) from its closest point: the contact and its outputs.
 template <class N, class T>
-inline __attribute__((always_inline)) void BeamContactLane(
+inline __attribute__((always_inline)) int BeamContactLane(
     const BeamArgs& a, int k, int i, int e, double l, double il, double v0, double v1, double v2,
     double v3, double s, double cw, double d2, double dx, double dy, bool full, int* __restrict elo,
     double* __restrict so, double* __restrict cwo, double* __restrict fxo, double* __restrict fyo,
     double* __restrict fto, double* __restrict fno, double* __restrict xio, double* __restrict nxo,
     double* __restrict nyo, int* __restrict ono, double* __restrict l0, double* __restrict l1,
-    double* __restrict l2, double* __restrict l3, double* __restrict hist) {
+    double* __restrict l2, double* __restrict l3, double* __restrict hist, double* __restrict f0,
+    double* __restrict f1, double* __restrict f2, double* __restrict fns,
+    const double* __restrict xmax) {
   const double d = std::sqrt(d2);
   const bool pos = d > 0;
   const double id = 1.0 / (pos ? d : 1.0);
@@ -167,14 +174,20 @@ inline __attribute__((always_inline)) void BeamContactLane(
   l1[k] = fyk * sh[1];
   l2[k] = fyk * sh[2];
   l3[k] = fyk * sh[3];
+  f0[i] += fn * nx - ftt * ny;
+  f1[i] += fyk;
+  f2[i] -= ri * ftt;
+  fns[i] += std::fabs(fn);  // (summed even without rolling resistance, which then ignores it)
+  return touch & ((xi > ri * a.lim) | (xi >= xmax[i]));
 }
 
-#define GLEB_BEAM_OUTPUTS \
-  a.el, a.s, a.cw, a.fx, a.fy, a.ft, a.fn, a.xi, a.nx, a.ny, a.on, a.l0, a.l1, a.l2, a.l3, a.hist
+#define GLEB_BEAM_OUTPUTS                                                                          \
+  a.el, a.s, a.cw, a.fx, a.fy, a.ft, a.fn, a.xi, a.nx, a.ny, a.on, a.l0, a.l1, a.l2, a.l3, a.hist, \
+      a.f0, a.f1, a.f2, a.fns, a.xmax
 
 /// Candidates [0, m); contiguous: disk k is i0 + k (plain loads instead of gathers).
 template <class N, class T, bool kContiguous>
-inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
+inline __attribute__((always_inline)) int BeamRange(const BeamArgs& a, int m) {
   const int* __restrict disk = a.disk;
   const double* __restrict x = a.x;
   const double* __restrict y = a.y;
@@ -183,31 +196,33 @@ inline __attribute__((always_inline)) void BeamRange(const BeamArgs& a, int m) {
   const LaneGeometry g = a.g;
   const double ht = a.half_thickness;
   const int i0 = a.i0;
+  int bad = 0;
 #pragma GCC ivdep
   for (int k = 0; k < m; ++k) {
     const int i = kContiguous ? i0 + k : disk[k];
     const LanePoint lp = BatchLane(g, x[i], y[i], r[i] + ht);
     full[k] = lp.full;
-    BeamContactLane<N, T>(a, k, i, lp.e, lp.l, g.il, lp.v0, lp.v1, lp.v2, lp.v3, lp.s, lp.w, lp.d2,
-                          lp.dx, lp.dy, lp.full, GLEB_BEAM_OUTPUTS);
+    bad |= BeamContactLane<N, T>(a, k, i, lp.e, lp.l, g.il, lp.v0, lp.v1, lp.v2, lp.v3, lp.s, lp.w,
+                                 lp.d2, lp.dx, lp.dy, lp.full, GLEB_BEAM_OUTPUTS);
   }
+  return bad;
 }
-using BeamRangeFn = void (*)(const BeamArgs&, int m);
+using BeamRangeFn = int (*)(const BeamArgs&, int m);
 
 /// Candidate k from a closest point found otherwise (element -1: none in reach).
 template <class N, class T>
-inline void BeamLane(const BeamArgs& a, int k, int e, double s, double cw, double d2, double dx,
-                     double dy) {
+inline int BeamLane(const BeamArgs& a, int k, int e, double s, double cw, double d2, double dx,
+                    double dy) {
   const int i = a.disk ? a.disk[k] : a.i0 + k;
   a.full[k] = 0;
   const int ec = e + (e < 0);
   const double l = a.g.gx[ec + 1] - a.g.gx[ec];
   const double* v = a.g.c + 8 * ec + 4;
-  BeamContactLane<N, T>(a, k, i, e, l, 1 / l, v[0], v[1], v[2], v[3], s, cw, d2, dx, dy, false,
-                        GLEB_BEAM_OUTPUTS);
+  return BeamContactLane<N, T>(a, k, i, e, l, 1 / l, v[0], v[1], v[2], v[3], s, cw, d2, dx, dy,
+                               false, GLEB_BEAM_OUTPUTS);
 }
-using BeamLaneFn = void (*)(const BeamArgs&, int k, int e, double s, double cw, double d2,
-                            double dx, double dy);
+using BeamLaneFn = int (*)(const BeamArgs&, int k, int e, double s, double cw, double d2, double dx,
+                           double dy);
 
 /// The contact kernel of a model combination for this machine (contiguous candidates or not),
 /// and the single-candidate version.
