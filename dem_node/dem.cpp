@@ -411,7 +411,7 @@ int DemSystem::PairRange(int kb, int ke) {
   a.eog = nl.eog_.data();
   if (uniform_ && n_ > 0) {
     const PairConsts c = PairConstants(0, 0);
-    a.u_rsum = c.rsum, a.u_xlim = c.xlim, a.u_pc = c.pc;
+    a.u_rsum = c.rsum, a.u_xlim = c.xlim, a.u_pc = c.pc, a.u_r = r_[0];
   }
   a.mc = mc_;
   a.hist = nl.hist_.data();

@@ -24,7 +24,7 @@ struct PairArgs {
   // Per pair (from the neighbour-list build): r_i + r_j, the overlap limit, law constants;
   // or, where every disk is alike (kUniform), the same for all pairs.
   const double *rsum, *xlim, *k0, *rstar, *mstar, *eog;
-  double u_rsum, u_xlim;
+  double u_rsum, u_xlim, u_r;  ///< (u_r: the radius)
   PairConst u_pc;
   ModelConst mc;
   double* hist;  ///< tangential history per pair (in/out)
@@ -78,7 +78,8 @@ inline __attribute__((always_inline)) int PairRange(const PairArgs& a, int begin
     bad |= touch & (xi > (kUniform ? a.u_xlim : xlim[k]));
     const double rvx = (vx[i] - vx[j]) * vs, rvy = (vy[i] - vy[j]) * vs;
     const double xi_dot = -(rvx * nx + rvy * ny);
-    const double vt = (-rvx * ny + rvy * nx) - (w[i] * r[i] + w[j] * r[j]) * vs;
+    const double ri = kUniform ? a.u_r : r[i], rj = kUniform ? a.u_r : r[j];
+    const double vt = (-rvx * ny + rvy * nx) - (w[i] * ri + w[j] * rj) * vs;
     const NormalOut no = N::Eval(pc, mc, xi, xi_dot);
     double h = hist[k];
     const double ft = T::Eval(pc, mc, no, xi, vt, dt, &h);
