@@ -65,8 +65,9 @@ struct RawPoints {
 };
 
 /// The centreline of one beam state as cubics per element, w(s) = c0 + c1 s + c2 s^2 + c3 s^3
-/// and its rate likewise: built once per DEM step, then every disk's closest-point search is
-/// a few multiply-adds per Newton iteration.
+/// and its rate likewise: built once per DEM step (Prepare) or per coupling window
+/// (PrepareWindow), then every disk's closest-point search is a few multiply-adds per Newton
+/// iteration.
 class BeamSurface {
  public:
   void Prepare(const BeamGeometry& g, const BeamKinematics& k);
@@ -82,9 +83,10 @@ class BeamSurface {
   bool ClosestRaw(double px, double py, double reach, const RawPoints& out, int k) const;
   /// Closest points of the disks idx[0..m) (centres px, py, reach r + r_add) into slots
   /// [0, m) of `out`, in one branch-free vectorized batch; lists in fallback the slots k
-  /// (returned count) that need ClosestRaw instead (a neighbour element may hold a closer
-  /// point, a centre beyond the beam ends, a reach longer than an element, a non-uniform
-  /// mesh). Fixed work per disk; const, so calls on disjoint slots may run in parallel.
+  /// (returned count) that need ClosestRaw instead (BatchLane's cases: a centre on a node or
+  /// beyond the ends, a neighbour element that may hold a closer point, Newton not converged
+  /// in two steps, a reach longer than an element; all of them on a non-uniform mesh). Fixed
+  /// work per disk; const, so calls on disjoint slots may run in parallel.
   int ClosestBatch(const int* idx, int m, const double* px, const double* py, const double* r,
                    double r_add, const RawPoints& out, int* fallback) const;
   /// The SurfacePoint of slot k (element >= 0).
@@ -92,13 +94,9 @@ class BeamSurface {
 
   /// An upper bound of the centreline (m): no disk centre above it + reach can touch the beam.
   double top() const { return top_; }
-  /// Per element e: w at tau = 0 and its rate as cubics in s, coefficients 8 e + (0..3) and
-  /// 8 e + (4..7).
-  const double* coefficients() const { return c_.data(); }
-  /// The prepared state for BatchLane; ne = 0 unless the mesh is uniform (then every point
-  /// needs the full search).
+  /// The prepared state for BatchLane; ne = 0 unless the mesh is uniform (callers then use
+  /// the full search for every point).
   LaneGeometry lane_geometry() const;
-  const BeamGeometry& geometry() const { return *g_; }
 
  private:
   const BeamGeometry* g_ = nullptr;

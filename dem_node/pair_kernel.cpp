@@ -9,8 +9,9 @@ namespace gleb::dem {
 
 namespace {
 
-// Each combination twice: for the baseline ISA and for AVX2 (target attribute: the law code is
-// inlined into each, so no AVX2 instruction leaks into code the generic path calls).
+// Every model combination, each built for the three ISAs (dem_node/isa.hpp): the pair loop per
+// disk kind (_p per-pair constants, _u all disks alike), the disk-beam kernel per candidate
+// layout (_g gathered, _c consecutive disks).
 #define GLEB_PAIR_RANGE(NAME, N, T, R, U) \
   GLEB_ISA_VARIANTS(int, NAME, (const PairArgs& a, int b, int e), (PairRange<N, T, R, U>(a, b, e)))
 #define GLEB_PAIR_RANGES(NAME, N, T, R) \
@@ -32,19 +33,23 @@ GLEB_PAIR_RANGES(l_l_1, LinearNormal, LinearTangential, true)
 
 #define GLEB_BEAM_RANGE(NAME, N, T, C) \
   GLEB_ISA_VARIANTS(int, NAME, (const BeamArgs& a, int m), (BeamRange<N, T, C>(a, m)))
-GLEB_BEAM_RANGE(beam_h_n_g, HertzNormal, NoTangential, false)
-GLEB_BEAM_RANGE(beam_h_m_g, HertzNormal, MindlinTangential, false)
-GLEB_BEAM_RANGE(beam_h_l_g, HertzNormal, LinearTangential, false)
-GLEB_BEAM_RANGE(beam_l_n_g, LinearNormal, NoTangential, false)
-GLEB_BEAM_RANGE(beam_l_m_g, LinearNormal, MindlinTangential, false)
-GLEB_BEAM_RANGE(beam_l_l_g, LinearNormal, LinearTangential, false)
-GLEB_BEAM_RANGE(beam_h_n_c, HertzNormal, NoTangential, true)
-GLEB_BEAM_RANGE(beam_h_m_c, HertzNormal, MindlinTangential, true)
-GLEB_BEAM_RANGE(beam_h_l_c, HertzNormal, LinearTangential, true)
-GLEB_BEAM_RANGE(beam_l_n_c, LinearNormal, NoTangential, true)
-GLEB_BEAM_RANGE(beam_l_m_c, LinearNormal, MindlinTangential, true)
-GLEB_BEAM_RANGE(beam_l_l_c, LinearNormal, LinearTangential, true)
+#define GLEB_BEAM_RANGES(NAME, N, T) \
+  GLEB_BEAM_RANGE(NAME##_g, N, T, false) GLEB_BEAM_RANGE(NAME##_c, N, T, true)
+GLEB_BEAM_RANGES(beam_h_n, HertzNormal, NoTangential)
+GLEB_BEAM_RANGES(beam_h_m, HertzNormal, MindlinTangential)
+GLEB_BEAM_RANGES(beam_h_l, HertzNormal, LinearTangential)
+GLEB_BEAM_RANGES(beam_l_n, LinearNormal, NoTangential)
+GLEB_BEAM_RANGES(beam_l_m, LinearNormal, MindlinTangential)
+GLEB_BEAM_RANGES(beam_l_l, LinearNormal, LinearTangential)
+#undef GLEB_BEAM_RANGES
 #undef GLEB_BEAM_RANGE
+
+// Indices of a model combination in the tables below: [normal][tangential].
+int NormalIndex(const std::string& normal) { return normal == "linear" ? 1 : 0; }
+int TangentialIndex(const std::string& t) { return t == "mindlin" ? 1 : t == "linear" ? 2 : 0; }
+
+#define GLEB_ISAS(NAME) \
+  { NAME##_generic, NAME##_avx2, NAME##_avx512 }
 
 }  // namespace
 
@@ -67,8 +72,6 @@ const char* PairRangeIsa() {
 
 PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangential, bool roll,
                             bool uniform) {
-#define GLEB_ISAS(NAME) \
-  { NAME##_generic, NAME##_avx2, NAME##_avx512 }
 #define GLEB_KINDS(NAME) \
   { GLEB_ISAS(NAME##_p), GLEB_ISAS(NAME##_u) }
   // Table: [normal][tangential][roll][uniform][isa].
@@ -79,32 +82,22 @@ PairRangeFn SelectPairRange(const std::string& normal, const std::string& tangen
                                                     {GLEB_KINDS(l_m_0), GLEB_KINDS(l_m_1)},
                                                     {GLEB_KINDS(l_l_0), GLEB_KINDS(l_l_1)}}};
 #undef GLEB_KINDS
-#undef GLEB_ISAS
-  const int nm = normal == "linear" ? 1 : 0;
-  const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
-  return table[nm][tm][roll ? 1 : 0][uniform ? 1 : 0][DemIsa()];
+  return table[NormalIndex(normal)][TangentialIndex(tangential)][roll ? 1 : 0][uniform ? 1 : 0]
+              [DemIsa()];
 }
 
 BeamRangeFn SelectBeamRange(const std::string& normal, const std::string& tangential,
                             bool contiguous) {
+#define GLEB_KINDS(NAME) \
+  { GLEB_ISAS(NAME##_g), GLEB_ISAS(NAME##_c) }
   // Table: [normal][tangential][contiguous][isa].
   static const BeamRangeFn table[2][3][2][3] = {
-      {{{beam_h_n_g_generic, beam_h_n_g_avx2, beam_h_n_g_avx512},
-        {beam_h_n_c_generic, beam_h_n_c_avx2, beam_h_n_c_avx512}},
-       {{beam_h_m_g_generic, beam_h_m_g_avx2, beam_h_m_g_avx512},
-        {beam_h_m_c_generic, beam_h_m_c_avx2, beam_h_m_c_avx512}},
-       {{beam_h_l_g_generic, beam_h_l_g_avx2, beam_h_l_g_avx512},
-        {beam_h_l_c_generic, beam_h_l_c_avx2, beam_h_l_c_avx512}}},
-      {{{beam_l_n_g_generic, beam_l_n_g_avx2, beam_l_n_g_avx512},
-        {beam_l_n_c_generic, beam_l_n_c_avx2, beam_l_n_c_avx512}},
-       {{beam_l_m_g_generic, beam_l_m_g_avx2, beam_l_m_g_avx512},
-        {beam_l_m_c_generic, beam_l_m_c_avx2, beam_l_m_c_avx512}},
-       {{beam_l_l_g_generic, beam_l_l_g_avx2, beam_l_l_g_avx512},
-        {beam_l_l_c_generic, beam_l_l_c_avx2, beam_l_l_c_avx512}}}};
-  const int nm = normal == "linear" ? 1 : 0;
-  const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
-  return table[nm][tm][contiguous ? 1 : 0][DemIsa()];
+      {GLEB_KINDS(beam_h_n), GLEB_KINDS(beam_h_m), GLEB_KINDS(beam_h_l)},
+      {GLEB_KINDS(beam_l_n), GLEB_KINDS(beam_l_m), GLEB_KINDS(beam_l_l)}};
+#undef GLEB_KINDS
+  return table[NormalIndex(normal)][TangentialIndex(tangential)][contiguous ? 1 : 0][DemIsa()];
 }
+#undef GLEB_ISAS
 
 BeamLaneFn SelectBeamLane(const std::string& normal, const std::string& tangential) {
   static const BeamLaneFn table[2][3] = {
@@ -112,9 +105,7 @@ BeamLaneFn SelectBeamLane(const std::string& normal, const std::string& tangenti
        &BeamLane<HertzNormal, LinearTangential>},
       {&BeamLane<LinearNormal, NoTangential>, &BeamLane<LinearNormal, MindlinTangential>,
        &BeamLane<LinearNormal, LinearTangential>}};
-  const int nm = normal == "linear" ? 1 : 0;
-  const int tm = tangential == "mindlin" ? 1 : tangential == "linear" ? 2 : 0;
-  return table[nm][tm];
+  return table[NormalIndex(normal)][TangentialIndex(tangential)];
 }
 
 }  // namespace gleb::dem
