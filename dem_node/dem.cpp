@@ -386,7 +386,7 @@ void DemSystem::ComputeForces(double t, const BeamKinematics* beam, Eigen::Vecto
   if (beam) surf_.Prepare(beam_, *beam);
   if (PairRange(0, nl_.num_pairs())) ReportPairBlowUp(t);
   DiskForces(t, 0, n_, 0, beam != nullptr, false);
-  Finish(0, n_);
+  Finish(0, n_, true);
   Tally(load, contacts, max_overlap);
 }
 
@@ -469,8 +469,8 @@ void DemSystem::Gather(int b, int e) {
   }
 }
 
-void DemSystem::Finish(int b, int e) {
-  Gravity(f_[1].data(), m_.data(), g_, b, e);  // SPEC §1, paper eq. 1
+void DemSystem::Finish(int b, int e, bool gravity) {
+  if (gravity) Gravity(f_[1].data(), m_.data(), g_, b, e);  // SPEC §1, paper eq. 1
   if (kernel_->roll)
     RollingResistance(f_[2].data(), q_[2][1].data(), r_.data(), fn_sum_.data(), iI_.data(),
                       mc_.mu_r, h_, gear_ ? 1.0 / h_ : 1.0, b, e);
@@ -761,16 +761,23 @@ void DemSystem::Predict(int b, int e) {
   }
 }
 
-int DemSystem::Correct(int b, int e, bool predict) {
+int DemSystem::Correct(int b, int e, bool predict, double* moved) {
+  // x, then the angle, then y: the y pass adds gravity and, when predicting, the displacement
+  // check of the next step on the predicted (x, y) (YPass).
+  YPass yp;
+  yp.m = m_.data(), yp.g = g_, yp.x = q_[0][0].data(), yp.moved = moved;
+  yp.x0 = nl_.x0(n_), yp.y0 = nl_.y0(n_);
   double chk = 0;
-  for (int d = 0; d < 3; ++d) {
+  for (const int d : {0, 2, 1}) {
     auto& q = q_[d];
     const double* im = d == 2 ? iI_.data() : im_.data();
     double* a[6] = {q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data(), q[5].data()};
     const double* f = f_[d].data();
-    chk += gear_ ? GearCorrect(a, f, im, 0.5 * h_ * h_, predict, b, e)
-                 : VerletCorrect(a, f, im, h_, predict, b, e);
+    const YPass* y = d == 1 ? &yp : nullptr;
+    chk += gear_ ? GearCorrect(a, f, im, 0.5 * h_ * h_, predict, y, b, e)
+                 : VerletCorrect(a, f, im, h_, predict, y, b, e);
   }
+  if (predict && !yp.x0) *moved = -1;  // no list for this count: rebuild
   return std::isfinite(chk) ? 0 : 1;
 }
 
@@ -837,10 +844,11 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       const double t = t_start + j * h_;
       const bool timed = nt > 1;  // busy times for Rebalance
       auto t0 = timed ? Clock::now() : Clock::time_point();
-      guard([&] {
-        if (j == 1) Predict(part_[id], part_[id + 1]);  // later: with the previous correction
-        me.moved = nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), n_, part_[id], part_[id + 1]);
-      });
+      if (j == 1)  // later: predicted and checked with the previous step's correction
+        guard([&] {
+          Predict(part_[id], part_[id + 1]);
+          me.moved = nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), n_, part_[id], part_[id + 1]);
+        });
       if (timed) me.busy_disk += Seconds(Clock::now() - t0);
       if (sync()) return;
       if (timed) t0 = Clock::now();
@@ -870,8 +878,8 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       if (!implicit) {
         guard([&] {
           DiskForces(t, b, e, id, beam, false);
-          Finish(b, e);
-          if (Correct(b, e, j < n)) ReportNonFinite(t, b, e);
+          Finish(b, e, false);
+          if (Correct(b, e, j < n, &me.moved)) ReportNonFinite(t, b, e);
           if (beam) TouchEvents(t, b, e, id);
         });
         if (timed) me.busy_disk += Seconds(Clock::now() - t0);
@@ -881,8 +889,8 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
         if (id == 0) guard([&] { CompliantBeam(t); });
         if (sync()) return;
         guard([&] {
-          Finish(b, e);
-          if (Correct(b, e, j < n)) ReportNonFinite(t, b, e);
+          Finish(b, e, false);
+          if (Correct(b, e, j < n, &me.moved)) ReportNonFinite(t, b, e);
           TouchEvents(t, b, e, id);
         });
       }

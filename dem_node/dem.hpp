@@ -86,12 +86,6 @@ class DemSystem {
   double mass(int i) const { return m_[i]; }
   double radius(int i) const { return r_[i]; }
   double KineticEnergy() const;
-  /// Sum of the vertical forces on all disks in the last step, gravity included (N).
-  double NetForceY() const {
-    double s = 0;
-    for (int i = 0; i < n_; ++i) s += f_[1][i];
-    return s;
-  }
   /// Reactions of the last DEM step (Window() also returns their window average).
   const Reactions& reactions() const { return react_; }
   /// Time integral of the reactions since t = 0 (N s).
@@ -131,10 +125,13 @@ class DemSystem {
   void DiskForces(double t, int b, int e, int id, bool beam, bool implicit);
   void BeamBlock(double t, int b, int e, int id, bool implicit);
   void CompliantBeam(double t);  ///< the disk–beam contacts against the FEM's compliance
-  void Finish(int b, int e);     ///< gravity, rolling resistance
-  /// Nonzero iff some position or velocity is not finite; predict: then the next step's
-  /// predictor in the same pass (Run: for every step of a window but the last).
-  int Correct(int b, int e, bool predict);
+  /// Rolling resistance, and gravity if asked (Run: in Correct's y pass instead).
+  void Finish(int b, int e, bool gravity);
+  /// The corrector with gravity on the forces; nonzero iff some position or velocity is not
+  /// finite. predict: then the next step's predictor in the same pass (Run: for every step of a
+  /// window but the last), and *moved = NeighborList::MaxMoved2 of the predicted positions
+  /// (-1 if the list is for another count).
+  int Correct(int b, int e, bool predict, double* moved);
   void TouchEvents(double t, int b, int e, int id);
   /// The step's reactions, nodal load on the beam, beam contacts and largest overlap, summed
   /// from the per-disk outputs in disk order (the same numbers for any thread count).

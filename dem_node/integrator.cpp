@@ -29,33 +29,51 @@ inline __attribute__((always_inline)) void GearPredictLoop(
   }
 }
 // Returns a sum of 0 * (every position and velocity): not finite iff one of them is. The
-// omp simd reduction lets the loop vectorize (the order of adding zeros does not matter).
+// omp simd reductions let the loop vectorize (the order of adding zeros or of taking a maximum
+// does not matter).
 // kPredict: then the next step's predictor on the corrected values, in the same pass (the
 // same operations as GearPredict, so the same numbers, with the arrays streamed once).
-template <bool kPredict>
+// kY, the y pass: the force is fy - m g (gravity, as fy -= m g before it would give), and with
+// kPredict *moved is the largest squared displacement of the predicted (x, y) since the list
+// build at (x0, y0), x being already predicted (as NeighborList::MaxMoved2 after the predictor).
+// Two passes fewer over the disks per step.
+template <bool kPredict, bool kY>
 inline __attribute__((always_inline)) double GearCorrectLoop(
     double* __restrict q0, double* __restrict q1, double* __restrict q2, double* __restrict q3,
     double* __restrict q4, double* __restrict q5, const double* __restrict f,
-    const double* __restrict im, double s, int b, int e) {
-  double c = 0;
-#pragma omp simd reduction(+ : c)
+    const double* __restrict im, double s, const YPass& y, int b, int e) {
+  const double* __restrict m = y.m;
+  const double* __restrict xp = y.x;
+  const double* __restrict x0 = y.x0;
+  const double* __restrict y0 = y.y0;
+  const double g = y.g;
+  double c = 0, worst = 0;
+#pragma omp simd reduction(+ : c) reduction(max : worst)
   for (int i = b; i < e; ++i) {
-    const double corr = f[i] * im[i] * s - q2[i];
+    double fi = f[i];
+    if constexpr (kY) fi = f[i] - m[i] * g;
+    const double corr = fi * im[i] * s - q2[i];
     const double r0 = q0[i] + kGear[0] * corr, r1 = q1[i] + kGear[1] * corr;
     const double r2 = q2[i] + kGear[2] * corr, r3 = q3[i] + kGear[3] * corr;
     const double r4 = q4[i] + kGear[4] * corr, r5 = q5[i] + kGear[5] * corr;
     c += r0 * 0.0 + r1 * 0.0;
     if constexpr (kPredict) {
-      q0[i] = r0 + (r1 + r2 + r3 + r4 + r5);
+      const double p0 = r0 + (r1 + r2 + r3 + r4 + r5);
+      q0[i] = p0;
       q1[i] = r1 + (2 * r2 + 3 * r3 + 4 * r4 + 5 * r5);
       q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
       q3[i] = r3 + (4 * r4 + 10 * r5);
       q4[i] = r4 + 5 * r5;
+      if constexpr (kY) {
+        const double dx = xp[i] - x0[i], dy = p0 - y0[i];
+        worst = std::max(worst, dx * dx + dy * dy);
+      }
     } else {
       q0[i] = r0, q1[i] = r1, q2[i] = r2, q3[i] = r3, q4[i] = r4;
     }
     q5[i] = r5;
   }
+  if constexpr (kY && kPredict) *y.moved = worst;
   return c;
 }
 // Velocity Verlet; velocity-dependent forces see the predicted velocity v + a h.
@@ -71,26 +89,40 @@ inline __attribute__((always_inline)) void VerletPredictLoop(double* __restrict 
     q1[i] += h * q2[i];
   }
 }
-template <bool kPredict>
+template <bool kPredict, bool kY>  // kY: as for GearCorrectLoop
 inline __attribute__((always_inline)) double VerletCorrectLoop(
     double* __restrict q0, double* __restrict q1, double* __restrict q2, double* __restrict q3,
-    const double* __restrict f, const double* __restrict im, double h, int b, int e) {
+    const double* __restrict f, const double* __restrict im, double h, const YPass& y, int b,
+    int e) {
+  const double* __restrict m = y.m;
+  const double* __restrict xp = y.x;
+  const double* __restrict x0 = y.x0;
+  const double* __restrict y0 = y.y0;
+  const double g = y.g;
   const double hh = 0.5 * h * h;
-  double c = 0;
-#pragma omp simd reduction(+ : c)
+  double c = 0, worst = 0;
+#pragma omp simd reduction(+ : c) reduction(max : worst)
   for (int i = b; i < e; ++i) {
-    const double a = f[i] * im[i];
+    double fi = f[i];
+    if constexpr (kY) fi = f[i] - m[i] * g;
+    const double a = fi * im[i];
     const double v = q3[i] + 0.5 * h * (q2[i] + a);
     c += q0[i] * 0.0 + v * 0.0;
     q2[i] = a;
     if constexpr (kPredict) {  // as VerletPredict
-      q0[i] += h * v + hh * a;
+      const double p0 = q0[i] + (h * v + hh * a);
+      q0[i] = p0;
       q3[i] = v;
       q1[i] = v + h * a;
+      if constexpr (kY) {
+        const double dx = xp[i] - x0[i], dy = p0 - y0[i];
+        worst = std::max(worst, dx * dx + dy * dy);
+      }
     } else {
       q1[i] = v;
     }
   }
+  if constexpr (kY && kPredict) *y.moved = worst;
   return c;
 }
 
@@ -121,17 +153,37 @@ GLEB_ISA_VARIANTS(void, GearP, (GLEB_Q6, int b, int e),
 GLEB_ISA_VARIANTS(void, VerletP, (GLEB_Q4, double h, int b, int e),
                   VerletPredictLoop(q0, q1, q2, q3, h, b, e))
 GLEB_ISA_VARIANTS(double, GearC0,
-                  (GLEB_Q6, const double* f, const double* im, double s, int b, int e),
-                  GearCorrectLoop<false>(q0, q1, q2, q3, q4, q5, f, im, s, b, e))
+                  (GLEB_Q6, const double* f, const double* im, double s, const YPass& y, int b,
+                   int e),
+                  (GearCorrectLoop<false, false>(q0, q1, q2, q3, q4, q5, f, im, s, y, b, e)))
 GLEB_ISA_VARIANTS(double, GearC1,
-                  (GLEB_Q6, const double* f, const double* im, double s, int b, int e),
-                  GearCorrectLoop<true>(q0, q1, q2, q3, q4, q5, f, im, s, b, e))
+                  (GLEB_Q6, const double* f, const double* im, double s, const YPass& y, int b,
+                   int e),
+                  (GearCorrectLoop<true, false>(q0, q1, q2, q3, q4, q5, f, im, s, y, b, e)))
+GLEB_ISA_VARIANTS(double, GearC0Y,
+                  (GLEB_Q6, const double* f, const double* im, double s, const YPass& y, int b,
+                   int e),
+                  (GearCorrectLoop<false, true>(q0, q1, q2, q3, q4, q5, f, im, s, y, b, e)))
+GLEB_ISA_VARIANTS(double, GearC1Y,
+                  (GLEB_Q6, const double* f, const double* im, double s, const YPass& y, int b,
+                   int e),
+                  (GearCorrectLoop<true, true>(q0, q1, q2, q3, q4, q5, f, im, s, y, b, e)))
 GLEB_ISA_VARIANTS(double, VerletC0,
-                  (GLEB_Q4, const double* f, const double* im, double h, int b, int e),
-                  VerletCorrectLoop<false>(q0, q1, q2, q3, f, im, h, b, e))
+                  (GLEB_Q4, const double* f, const double* im, double h, const YPass& y, int b,
+                   int e),
+                  (VerletCorrectLoop<false, false>(q0, q1, q2, q3, f, im, h, y, b, e)))
 GLEB_ISA_VARIANTS(double, VerletC1,
-                  (GLEB_Q4, const double* f, const double* im, double h, int b, int e),
-                  VerletCorrectLoop<true>(q0, q1, q2, q3, f, im, h, b, e))
+                  (GLEB_Q4, const double* f, const double* im, double h, const YPass& y, int b,
+                   int e),
+                  (VerletCorrectLoop<true, false>(q0, q1, q2, q3, f, im, h, y, b, e)))
+GLEB_ISA_VARIANTS(double, VerletC0Y,
+                  (GLEB_Q4, const double* f, const double* im, double h, const YPass& y, int b,
+                   int e),
+                  (VerletCorrectLoop<false, true>(q0, q1, q2, q3, f, im, h, y, b, e)))
+GLEB_ISA_VARIANTS(double, VerletC1Y,
+                  (GLEB_Q4, const double* f, const double* im, double h, const YPass& y, int b,
+                   int e),
+                  (VerletCorrectLoop<true, true>(q0, q1, q2, q3, f, im, h, y, b, e)))
 GLEB_ISA_VARIANTS(void, Grav, (double* fy, const double* m, double g, int b, int e),
                   GravityLoop(fy, m, g, b, e))
 GLEB_ISA_VARIANTS(void, Roll,
@@ -154,17 +206,25 @@ void VerletPredict(double* const q[4], double h, int b, int e) {
 }
 
 double GearCorrect(double* const q[6], const double* f, const double* im, double s, bool predict,
-                   int b, int e) {
+                   const YPass* y, int b, int e) {
   static const auto c0 = PickIsa(GearC0_generic, GearC0_avx2, GearC0_avx512);
   static const auto c1 = PickIsa(GearC1_generic, GearC1_avx2, GearC1_avx512);
-  return (predict ? c1 : c0)(q[0], q[1], q[2], q[3], q[4], q[5], f, im, s, b, e);
+  static const auto c0y = PickIsa(GearC0Y_generic, GearC0Y_avx2, GearC0Y_avx512);
+  static const auto c1y = PickIsa(GearC1Y_generic, GearC1Y_avx2, GearC1Y_avx512);
+  const YPass none;
+  const auto fn = y ? (predict ? c1y : c0y) : (predict ? c1 : c0);
+  return fn(q[0], q[1], q[2], q[3], q[4], q[5], f, im, s, y ? *y : none, b, e);
 }
 
 double VerletCorrect(double* const q[4], const double* f, const double* im, double h, bool predict,
-                     int b, int e) {
+                     const YPass* y, int b, int e) {
   static const auto c0 = PickIsa(VerletC0_generic, VerletC0_avx2, VerletC0_avx512);
   static const auto c1 = PickIsa(VerletC1_generic, VerletC1_avx2, VerletC1_avx512);
-  return (predict ? c1 : c0)(q[0], q[1], q[2], q[3], f, im, h, b, e);
+  static const auto c0y = PickIsa(VerletC0Y_generic, VerletC0Y_avx2, VerletC0Y_avx512);
+  static const auto c1y = PickIsa(VerletC1Y_generic, VerletC1Y_avx2, VerletC1Y_avx512);
+  const YPass none;
+  const auto fn = y ? (predict ? c1y : c0y) : (predict ? c1 : c0);
+  return fn(q[0], q[1], q[2], q[3], f, im, h, y ? *y : none, b, e);
 }
 
 void Gravity(double* fy, const double* m, double g, int b, int e) {

@@ -6,15 +6,27 @@
 
 namespace gleb::dem {
 
+/// The vertical DOF's extras in its corrector pass: gravity on the force (f - m g, the same
+/// numbers as Gravity before the pass) and, when predicting, the largest squared displacement
+/// since the neighbour-list build of the predicted (x, y), x being predicted already (the same
+/// number as NeighborList::MaxMoved2 after the predictor) into *moved.
+struct YPass {
+  const double* m = nullptr;
+  double g = 0;
+  const double *x = nullptr, *x0 = nullptr, *y0 = nullptr;
+  double* moved = nullptr;
+};
+
 void GearPredict(double* const q[6], int b, int e);
 /// The corrector with force f and inverse inertia im (s = h^2 / 2); predict: then the next
-/// step's predictor in the same pass (the same operations as GearPredict). Returns a sum that
-/// is finite iff every corrected position and velocity is.
+/// step's predictor in the same pass (the same operations as GearPredict); y: the vertical
+/// DOF's pass (YPass). Returns a sum that is finite iff every corrected position and velocity
+/// is.
 double GearCorrect(double* const q[6], const double* f, const double* im, double s, bool predict,
-                   int b, int e);
+                   const YPass* y, int b, int e);
 void VerletPredict(double* const q[4], double h, int b, int e);
 double VerletCorrect(double* const q[4], const double* f, const double* im, double h, bool predict,
-                     int b, int e);
+                     const YPass* y, int b, int e);
 
 /// fy -= m g.
 void Gravity(double* fy, const double* m, double g, int b, int e);

@@ -22,6 +22,9 @@ class NeighborList {
   /// threads (NeedsRebuild is MaxMoved2(0, n) > Limit2()).
   double MaxMoved2(const double* x, const double* y, int n, int b, int e) const;
   double Limit2() const { return 0.25 * skin_ * skin_; }
+  /// The positions at the last build if it was for n particles, else null.
+  const double* x0(int n) const { return static_cast<int>(x0_.size()) == n ? x0_.data() : nullptr; }
+  const double* y0(int n) const { return static_cast<int>(y0_.size()) == n ? y0_.data() : nullptr; }
 
   int num_pairs() const { return static_cast<int>(j_.size()); }
   int64_t builds() const { return builds_; }
