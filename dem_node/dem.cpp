@@ -386,7 +386,7 @@ void DemSystem::ComputeForces(double t, const BeamKinematics* beam, Eigen::Vecto
   if (beam) surf_.Prepare(beam_, *beam);
   if (PairRange(0, nl_.num_pairs())) ReportPairBlowUp(t);
   DiskForces(t, 0, n_, 0, beam != nullptr, false);
-  Finish(0, n_, true);
+  Finish(0, n_);
   Tally(load, contacts, max_overlap);
 }
 
@@ -469,8 +469,8 @@ void DemSystem::Gather(int b, int e) {
   }
 }
 
-void DemSystem::Finish(int b, int e, bool gravity) {
-  if (gravity) Gravity(f_[1].data(), m_.data(), g_, b, e);  // SPEC §1, paper eq. 1
+void DemSystem::Finish(int b, int e) {
+  Gravity(f_[1].data(), m_.data(), g_, b, e);  // SPEC §1, paper eq. 1
   if (kernel_->roll)
     RollingResistance(f_[2].data(), q_[2][1].data(), r_.data(), fn_sum_.data(), iI_.data(),
                       mc_.mu_r, h_, gear_ ? 1.0 / h_ : 1.0, b, e);
@@ -762,22 +762,24 @@ void DemSystem::Predict(int b, int e) {
 }
 
 int DemSystem::Correct(int b, int e, bool predict, double* moved) {
-  // x, then the angle, then y: the y pass adds gravity and, when predicting, the displacement
-  // check of the next step on the predicted (x, y) (YPass).
-  YPass yp;
-  yp.m = m_.data(), yp.g = g_, yp.x = q_[0][0].data(), yp.moved = moved;
-  yp.x0 = nl_.x0(n_), yp.y0 = nl_.y0(n_);
+  // x, then the angle with rolling resistance (if the scene has it), then y with gravity and,
+  // when predicting, the next step's displacement check on the predicted (x, y).
+  PassExtras ex;
+  ex.m = m_.data(), ex.g = g_, ex.x = q_[0][0].data(), ex.moved = moved;
+  ex.x0 = nl_.x0(n_), ex.y0 = nl_.y0(n_);
+  ex.r = r_.data(), ex.fn_sum = fn_sum_.data(), ex.mu_r = mc_.mu_r, ex.h = h_;
+  ex.vs = gear_ ? 1.0 / h_ : 1.0;
   double chk = 0;
   for (const int d : {0, 2, 1}) {
     auto& q = q_[d];
     const double* im = d == 2 ? iI_.data() : im_.data();
     double* a[6] = {q[0].data(), q[1].data(), q[2].data(), q[3].data(), q[4].data(), q[5].data()};
     const double* f = f_[d].data();
-    const YPass* y = d == 1 ? &yp : nullptr;
-    chk += gear_ ? GearCorrect(a, f, im, 0.5 * h_ * h_, predict, y, b, e)
-                 : VerletCorrect(a, f, im, h_, predict, y, b, e);
+    const int kind = d == 1 ? kYPass : d == 2 && kernel_->roll ? kRollPass : kPlain;
+    chk += gear_ ? GearCorrect(a, f, im, 0.5 * h_ * h_, predict, kind, ex, b, e)
+                 : VerletCorrect(a, f, im, h_, predict, kind, ex, b, e);
   }
-  if (predict && !yp.x0) *moved = -1;  // no list for this count: rebuild
+  if (predict && !ex.x0) *moved = -1;  // no list for this count: rebuild
   return std::isfinite(chk) ? 0 : 1;
 }
 
@@ -878,7 +880,6 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       if (!implicit) {
         guard([&] {
           DiskForces(t, b, e, id, beam, false);
-          Finish(b, e, false);
           if (Correct(b, e, j < n, &me.moved)) ReportNonFinite(t, b, e);
           if (beam) TouchEvents(t, b, e, id);
         });
@@ -889,7 +890,6 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
         if (id == 0) guard([&] { CompliantBeam(t); });
         if (sync()) return;
         guard([&] {
-          Finish(b, e, false);
           if (Correct(b, e, j < n, &me.moved)) ReportNonFinite(t, b, e);
           TouchEvents(t, b, e, id);
         });

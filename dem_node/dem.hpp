@@ -125,11 +125,12 @@ class DemSystem {
   void DiskForces(double t, int b, int e, int id, bool beam, bool implicit);
   void BeamBlock(double t, int b, int e, int id, bool implicit);
   void CompliantBeam(double t);  ///< the disk–beam contacts against the FEM's compliance
-  /// Rolling resistance, and gravity if asked (Run: in Correct's y pass instead).
-  void Finish(int b, int e, bool gravity);
-  /// The corrector with gravity on the forces; nonzero iff some position or velocity is not
-  /// finite. predict: then the next step's predictor in the same pass (Run: for every step of a
-  /// window but the last), and *moved = NeighborList::MaxMoved2 of the predicted positions
+  /// Gravity and rolling resistance on the forces (ComputeForces; Run has them in Correct).
+  void Finish(int b, int e);
+  /// The corrector with gravity and rolling resistance on the forces; nonzero iff some position or
+  /// velocity is not finite. predict: then the next step's predictor in the same pass (Run: for
+  /// every step of a window but the last), and *moved = NeighborList::MaxMoved2 of the predicted
+  /// positions
   /// (-1 if the list is for another count).
   int Correct(int b, int e, bool predict, double* moved);
   void TouchEvents(double t, int b, int e, int id);

@@ -28,30 +28,50 @@ inline __attribute__((always_inline)) void GearPredictLoop(
     q4[i] = r4 + 5 * r5;
   }
 }
+// The extras' arrays as restrict locals (GCC vectorizes the loops then) and the force of disk i
+// in a pass of kind kKind: f, f - m g (as Gravity before the pass), or the torque less the
+// rolling resistance on the rate w = q1 (as RollingResistance before the pass).
+#define GLEB_EXTRAS_LOCALS                 \
+  const double* __restrict m = x.m;        \
+  const double* __restrict xp = x.x;       \
+  const double* __restrict x0 = x.x0;      \
+  const double* __restrict y0 = x.y0;      \
+  const double* __restrict rr = x.r;       \
+  const double* __restrict fns = x.fn_sum; \
+  const double g = x.g, mu_r = x.mu_r, rh = x.h, vs = x.vs;
+#define GLEB_EXTRAS_ARGS m, g, rr, fns, mu_r, rh, vs
+template <int kKind>
+inline __attribute__((always_inline)) double Force(
+    const double* __restrict f, const double* __restrict im, const double* __restrict q1, int i,
+    const double* __restrict m, double g, const double* __restrict r, const double* __restrict fns,
+    double mu_r, double h, double vs) {
+  if constexpr (kKind == kYPass) return f[i] - m[i] * g;
+  if constexpr (kKind == kRollPass) {
+    const double wi = q1[i] * vs;
+    const double mr = mu_r * r[i] * fns[i];
+    const double cap = std::fabs(wi) / (im[i] * h);
+    return f[i] - (wi != 0 ? std::copysign(std::min(mr, cap), wi) : 0.0);
+  }
+  return f[i];
+}
+
 // Returns a sum of 0 * (every position and velocity): not finite iff one of them is. The
 // omp simd reductions let the loop vectorize (the order of adding zeros or of taking a maximum
 // does not matter).
 // kPredict: then the next step's predictor on the corrected values, in the same pass (the
 // same operations as GearPredict, so the same numbers, with the arrays streamed once).
-// kY, the y pass: the force is fy - m g (gravity, as fy -= m g before it would give), and with
-// kPredict *moved is the largest squared displacement of the predicted (x, y) since the list
-// build at (x0, y0), x being already predicted (as NeighborList::MaxMoved2 after the predictor).
-// Two passes fewer over the disks per step.
-template <bool kPredict, bool kY>
+// kKind: what the pass adds (PassExtras): kYPass gravity and, with kPredict, the displacement
+// check; kRollPass rolling resistance on the torque. Three passes fewer over the disks per step.
+template <bool kPredict, int kKind>
 inline __attribute__((always_inline)) double GearCorrectLoop(
     double* __restrict q0, double* __restrict q1, double* __restrict q2, double* __restrict q3,
     double* __restrict q4, double* __restrict q5, const double* __restrict f,
-    const double* __restrict im, double s, const YPass& y, int b, int e) {
-  const double* __restrict m = y.m;
-  const double* __restrict xp = y.x;
-  const double* __restrict x0 = y.x0;
-  const double* __restrict y0 = y.y0;
-  const double g = y.g;
+    const double* __restrict im, double s, const PassExtras& x, int b, int e) {
+  GLEB_EXTRAS_LOCALS
   double c = 0, worst = 0;
 #pragma omp simd reduction(+ : c) reduction(max : worst)
   for (int i = b; i < e; ++i) {
-    double fi = f[i];
-    if constexpr (kY) fi = f[i] - m[i] * g;
+    const double fi = Force<kKind>(f, im, q1, i, GLEB_EXTRAS_ARGS);
     const double corr = fi * im[i] * s - q2[i];
     const double r0 = q0[i] + kGear[0] * corr, r1 = q1[i] + kGear[1] * corr;
     const double r2 = q2[i] + kGear[2] * corr, r3 = q3[i] + kGear[3] * corr;
@@ -64,7 +84,7 @@ inline __attribute__((always_inline)) double GearCorrectLoop(
       q2[i] = r2 + (3 * r3 + 6 * r4 + 10 * r5);
       q3[i] = r3 + (4 * r4 + 10 * r5);
       q4[i] = r4 + 5 * r5;
-      if constexpr (kY) {
+      if constexpr (kKind == kYPass) {
         const double dx = xp[i] - x0[i], dy = p0 - y0[i];
         worst = std::max(worst, dx * dx + dy * dy);
       }
@@ -73,7 +93,7 @@ inline __attribute__((always_inline)) double GearCorrectLoop(
     }
     q5[i] = r5;
   }
-  if constexpr (kY && kPredict) *y.moved = worst;
+  if constexpr (kKind == kYPass && kPredict) *x.moved = worst;
   return c;
 }
 // Velocity Verlet; velocity-dependent forces see the predicted velocity v + a h.
@@ -89,22 +109,17 @@ inline __attribute__((always_inline)) void VerletPredictLoop(double* __restrict 
     q1[i] += h * q2[i];
   }
 }
-template <bool kPredict, bool kY>  // kY: as for GearCorrectLoop
+template <bool kPredict, int kKind>  // kKind: as for GearCorrectLoop
 inline __attribute__((always_inline)) double VerletCorrectLoop(
     double* __restrict q0, double* __restrict q1, double* __restrict q2, double* __restrict q3,
-    const double* __restrict f, const double* __restrict im, double h, const YPass& y, int b,
+    const double* __restrict f, const double* __restrict im, double h, const PassExtras& x, int b,
     int e) {
-  const double* __restrict m = y.m;
-  const double* __restrict xp = y.x;
-  const double* __restrict x0 = y.x0;
-  const double* __restrict y0 = y.y0;
-  const double g = y.g;
+  GLEB_EXTRAS_LOCALS
   const double hh = 0.5 * h * h;
   double c = 0, worst = 0;
 #pragma omp simd reduction(+ : c) reduction(max : worst)
   for (int i = b; i < e; ++i) {
-    double fi = f[i];
-    if constexpr (kY) fi = f[i] - m[i] * g;
+    const double fi = Force<kKind>(f, im, q1, i, GLEB_EXTRAS_ARGS);
     const double a = fi * im[i];
     const double v = q3[i] + 0.5 * h * (q2[i] + a);
     c += q0[i] * 0.0 + v * 0.0;
@@ -114,7 +129,7 @@ inline __attribute__((always_inline)) double VerletCorrectLoop(
       q0[i] = p0;
       q3[i] = v;
       q1[i] = v + h * a;
-      if constexpr (kY) {
+      if constexpr (kKind == kYPass) {
         const double dx = xp[i] - x0[i], dy = p0 - y0[i];
         worst = std::max(worst, dx * dx + dy * dy);
       }
@@ -122,7 +137,7 @@ inline __attribute__((always_inline)) double VerletCorrectLoop(
       q1[i] = v;
     }
   }
-  if constexpr (kY && kPredict) *y.moved = worst;
+  if constexpr (kKind == kYPass && kPredict) *x.moved = worst;
   return c;
 }
 
@@ -153,37 +168,53 @@ GLEB_ISA_VARIANTS(void, GearP, (GLEB_Q6, int b, int e),
 GLEB_ISA_VARIANTS(void, VerletP, (GLEB_Q4, double h, int b, int e),
                   VerletPredictLoop(q0, q1, q2, q3, h, b, e))
 GLEB_ISA_VARIANTS(double, GearC0,
-                  (GLEB_Q6, const double* f, const double* im, double s, const YPass& y, int b,
+                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
                    int e),
-                  (GearCorrectLoop<false, false>(q0, q1, q2, q3, q4, q5, f, im, s, y, b, e)))
+                  (GearCorrectLoop<false, kPlain>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
 GLEB_ISA_VARIANTS(double, GearC1,
-                  (GLEB_Q6, const double* f, const double* im, double s, const YPass& y, int b,
+                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
                    int e),
-                  (GearCorrectLoop<true, false>(q0, q1, q2, q3, q4, q5, f, im, s, y, b, e)))
+                  (GearCorrectLoop<true, kPlain>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
 GLEB_ISA_VARIANTS(double, GearC0Y,
-                  (GLEB_Q6, const double* f, const double* im, double s, const YPass& y, int b,
+                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
                    int e),
-                  (GearCorrectLoop<false, true>(q0, q1, q2, q3, q4, q5, f, im, s, y, b, e)))
+                  (GearCorrectLoop<false, kYPass>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
 GLEB_ISA_VARIANTS(double, GearC1Y,
-                  (GLEB_Q6, const double* f, const double* im, double s, const YPass& y, int b,
+                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
                    int e),
-                  (GearCorrectLoop<true, true>(q0, q1, q2, q3, q4, q5, f, im, s, y, b, e)))
+                  (GearCorrectLoop<true, kYPass>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
+GLEB_ISA_VARIANTS(double, GearC0R,
+                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
+                   int e),
+                  (GearCorrectLoop<false, kRollPass>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
+GLEB_ISA_VARIANTS(double, GearC1R,
+                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
+                   int e),
+                  (GearCorrectLoop<true, kRollPass>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
 GLEB_ISA_VARIANTS(double, VerletC0,
-                  (GLEB_Q4, const double* f, const double* im, double h, const YPass& y, int b,
+                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
                    int e),
-                  (VerletCorrectLoop<false, false>(q0, q1, q2, q3, f, im, h, y, b, e)))
+                  (VerletCorrectLoop<false, kPlain>(q0, q1, q2, q3, f, im, h, x, b, e)))
 GLEB_ISA_VARIANTS(double, VerletC1,
-                  (GLEB_Q4, const double* f, const double* im, double h, const YPass& y, int b,
+                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
                    int e),
-                  (VerletCorrectLoop<true, false>(q0, q1, q2, q3, f, im, h, y, b, e)))
+                  (VerletCorrectLoop<true, kPlain>(q0, q1, q2, q3, f, im, h, x, b, e)))
 GLEB_ISA_VARIANTS(double, VerletC0Y,
-                  (GLEB_Q4, const double* f, const double* im, double h, const YPass& y, int b,
+                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
                    int e),
-                  (VerletCorrectLoop<false, true>(q0, q1, q2, q3, f, im, h, y, b, e)))
+                  (VerletCorrectLoop<false, kYPass>(q0, q1, q2, q3, f, im, h, x, b, e)))
 GLEB_ISA_VARIANTS(double, VerletC1Y,
-                  (GLEB_Q4, const double* f, const double* im, double h, const YPass& y, int b,
+                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
                    int e),
-                  (VerletCorrectLoop<true, true>(q0, q1, q2, q3, f, im, h, y, b, e)))
+                  (VerletCorrectLoop<true, kYPass>(q0, q1, q2, q3, f, im, h, x, b, e)))
+GLEB_ISA_VARIANTS(double, VerletC0R,
+                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
+                   int e),
+                  (VerletCorrectLoop<false, kRollPass>(q0, q1, q2, q3, f, im, h, x, b, e)))
+GLEB_ISA_VARIANTS(double, VerletC1R,
+                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
+                   int e),
+                  (VerletCorrectLoop<true, kRollPass>(q0, q1, q2, q3, f, im, h, x, b, e)))
 GLEB_ISA_VARIANTS(void, Grav, (double* fy, const double* m, double g, int b, int e),
                   GravityLoop(fy, m, g, b, e))
 GLEB_ISA_VARIANTS(void, Roll,
@@ -191,6 +222,8 @@ GLEB_ISA_VARIANTS(void, Roll,
                    const double* iI, double mu_r, double h, double vs, int b, int e),
                   RollingLoop(tq, w, r, fns, iI, mu_r, h, vs, b, e))
 #undef GLEB_Q4
+#undef GLEB_EXTRAS_LOCALS
+#undef GLEB_EXTRAS_ARGS
 #undef GLEB_Q6
 
 }  // namespace
@@ -205,27 +238,25 @@ void VerletPredict(double* const q[4], double h, int b, int e) {
   fn(q[0], q[1], q[2], q[3], h, b, e);
 }
 
+#define GLEB_PICK(NAME) PickIsa(NAME##_generic, NAME##_avx2, NAME##_avx512)
 double GearCorrect(double* const q[6], const double* f, const double* im, double s, bool predict,
-                   const YPass* y, int b, int e) {
-  static const auto c0 = PickIsa(GearC0_generic, GearC0_avx2, GearC0_avx512);
-  static const auto c1 = PickIsa(GearC1_generic, GearC1_avx2, GearC1_avx512);
-  static const auto c0y = PickIsa(GearC0Y_generic, GearC0Y_avx2, GearC0Y_avx512);
-  static const auto c1y = PickIsa(GearC1Y_generic, GearC1Y_avx2, GearC1Y_avx512);
-  const YPass none;
-  const auto fn = y ? (predict ? c1y : c0y) : (predict ? c1 : c0);
-  return fn(q[0], q[1], q[2], q[3], q[4], q[5], f, im, s, y ? *y : none, b, e);
+                   int kind, const PassExtras& x, int b, int e) {
+  using Fn = decltype(&GearC0_generic);
+  static const Fn fn[3][2] = {{GLEB_PICK(GearC0), GLEB_PICK(GearC1)},
+                              {GLEB_PICK(GearC0Y), GLEB_PICK(GearC1Y)},
+                              {GLEB_PICK(GearC0R), GLEB_PICK(GearC1R)}};
+  return fn[kind][predict](q[0], q[1], q[2], q[3], q[4], q[5], f, im, s, x, b, e);
 }
 
 double VerletCorrect(double* const q[4], const double* f, const double* im, double h, bool predict,
-                     const YPass* y, int b, int e) {
-  static const auto c0 = PickIsa(VerletC0_generic, VerletC0_avx2, VerletC0_avx512);
-  static const auto c1 = PickIsa(VerletC1_generic, VerletC1_avx2, VerletC1_avx512);
-  static const auto c0y = PickIsa(VerletC0Y_generic, VerletC0Y_avx2, VerletC0Y_avx512);
-  static const auto c1y = PickIsa(VerletC1Y_generic, VerletC1Y_avx2, VerletC1Y_avx512);
-  const YPass none;
-  const auto fn = y ? (predict ? c1y : c0y) : (predict ? c1 : c0);
-  return fn(q[0], q[1], q[2], q[3], f, im, h, y ? *y : none, b, e);
+                     int kind, const PassExtras& x, int b, int e) {
+  using Fn = decltype(&VerletC0_generic);
+  static const Fn fn[3][2] = {{GLEB_PICK(VerletC0), GLEB_PICK(VerletC1)},
+                              {GLEB_PICK(VerletC0Y), GLEB_PICK(VerletC1Y)},
+                              {GLEB_PICK(VerletC0R), GLEB_PICK(VerletC1R)}};
+  return fn[kind][predict](q[0], q[1], q[2], q[3], f, im, h, x, b, e);
 }
+#undef GLEB_PICK
 
 void Gravity(double* fy, const double* m, double g, int b, int e) {
   static const auto fn = PickIsa(Grav_generic, Grav_avx2, Grav_avx512);

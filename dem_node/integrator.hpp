@@ -6,27 +6,32 @@
 
 namespace gleb::dem {
 
-/// The vertical DOF's extras in its corrector pass: gravity on the force (f - m g, the same
-/// numbers as Gravity before the pass) and, when predicting, the largest squared displacement
-/// since the neighbour-list build of the predicted (x, y), x being predicted already (the same
-/// number as NeighborList::MaxMoved2 after the predictor) into *moved.
-struct YPass {
-  const double* m = nullptr;
+/// What a DOF's corrector pass adds (kind): kPlain nothing; kYPass (the vertical DOF) gravity
+/// on the force, f - m g (the same numbers as Gravity before the pass), and, when predicting, the
+/// largest squared displacement since the neighbour-list build of the predicted (x, y), x being
+/// predicted already (the same number as NeighborList::MaxMoved2 after the predictor), into
+/// *moved; kRollPass (the angle) rolling resistance on the torque (the same numbers as
+/// RollingResistance before the pass, with w the pass's own rate and im its inverse inertia).
+enum PassKind : int { kPlain = 0, kYPass = 1, kRollPass = 2 };
+struct PassExtras {
+  const double* m = nullptr;  // kYPass
   double g = 0;
   const double *x = nullptr, *x0 = nullptr, *y0 = nullptr;
   double* moved = nullptr;
+  const double *r = nullptr, *fn_sum = nullptr;  // kRollPass
+  double mu_r = 0, h = 0, vs = 1;
 };
 
 void GearPredict(double* const q[6], int b, int e);
 /// The corrector with force f and inverse inertia im (s = h^2 / 2); predict: then the next
-/// step's predictor in the same pass (the same operations as GearPredict); y: the vertical
-/// DOF's pass (YPass). Returns a sum that is finite iff every corrected position and velocity
-/// is.
+/// step's predictor in the same pass (the same operations as GearPredict); kind, x: what the
+/// pass adds (PassExtras). Returns a sum that is finite iff every corrected position and
+/// velocity is.
 double GearCorrect(double* const q[6], const double* f, const double* im, double s, bool predict,
-                   const YPass* y, int b, int e);
+                   int kind, const PassExtras& x, int b, int e);
 void VerletPredict(double* const q[4], double h, int b, int e);
 double VerletCorrect(double* const q[4], const double* f, const double* im, double h, bool predict,
-                     const YPass* y, int b, int e);
+                     int kind, const PassExtras& x, int b, int e);
 
 /// fy -= m g.
 void Gravity(double* fy, const double* m, double g, int b, int e);
