@@ -70,15 +70,8 @@ struct Case {
     return r[r.size() / 2];
   }
   double ContactsPerDisk() const {
-    int touching = 0;
-    const auto& nl = dem->neighbors();
-    for (int i = 0; i < dem->num_disks(); ++i)
-      for (int k = nl.start_[i]; k < nl.start_[i + 1]; ++k) {
-        const int j = nl.j_[k];
-        const double dx = dem->x()[i] - dem->x()[j], dy = dem->y()[i] - dem->y()[j],
-                     rs = dem->radius(i) + dem->radius(j);
-        touching += dx * dx + dy * dy < rs * rs;
-      }
+    int touching = 0;  // disk-disk contacts
+    for (const auto& c : dem->Contacts()) touching += c.b >= 0;
     return 2.0 * touching / dem->num_disks();
   }
 };

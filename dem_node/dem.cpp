@@ -21,6 +21,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 constexpr int64_t kBalanceSteps = 100;  // steps between two Rebalance calls
+constexpr int kGapSlots = 512;          // DemSystem::gap_ with several threads: 4 KB of doubles
+constexpr int kEdgeBand = 16;           // disks of imbalance Rebalance leaves alone
 
 std::string Num(double v) {
   std::ostringstream o;
@@ -102,8 +104,8 @@ struct DemSystem::Kernel {
           continue;
         }
         if (xi > d.max_overlap_fraction * r)
-          throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps a wall by " + Num(xi) +
-                                   " m");
+          throw std::runtime_error("blow-up: " + Where(s.disk_[i], t) + " overlaps a wall by " +
+                                   Num(xi) + " m");
         const double vx = s.q_[0][1][i] * vs, vy = s.q_[1][1][i] * vs, w = s.q_[2][1][i] * vs;
         const double xi_dot = -(vx * nx + vy * ny);
         const double vt = (-vx * ny + vy * nx) - w * r;
@@ -192,29 +194,41 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
   mc_.kt_ratio = d.kt_ratio;
   if (d.tangential == "none") mc_.mu = 0;
   kernel_ = Kernel::Resolve(d);
+  threads_ = std::max(1, d.threads);
+  work_ = std::make_unique<Work[]>(threads_);
+  gap_ = threads_ > 1 ? kGapSlots : 0;
+  slots_ = n_ + gap_ * threads_;
+  part_.assign(threads_ + 1, 0);  // equal blocks until the first Partition
+  for (int id = 1; id <= threads_; ++id)
+    part_[id] = id == threads_ ? n_ : std::max(part_[id - 1], n_ * id / threads_ / 8 * 8);
+  Relayout({});
+  // Per-disk constants in the disks' slots; the gap slots copy disk 0 (never used).
+  for (auto* v : {&r_, &m_, &im_, &iI_, &thick_, &a_, &b_}) v->assign(slots_, 1.0);
   double rmin = std::numeric_limits<double>::infinity();
-  for (const auto& s : d.disks) {
-    r_.push_back(s.radius);
+  for (int k = 0; k < slots_; ++k) {
+    if (n_ == 0) break;
+    const auto& s = d.disks[disk_[k] >= 0 ? disk_[k] : 0];
+    r_[k] = s.radius;
     const double m = s.density * M_PI * s.radius * s.radius * s.thickness;  // SPEC §1
-    m_.push_back(m);
-    im_.push_back(1.0 / m);
-    iI_.push_back(2.0 / (m * s.radius * s.radius));  // I = m R^2 / 2
-    thick_.push_back(s.thickness);
-    a_.push_back((1 - s.poisson_ratio * s.poisson_ratio) / s.youngs_modulus);
-    b_.push_back((2 - s.poisson_ratio) / (s.youngs_modulus / (2 * (1 + s.poisson_ratio))));
+    m_[k] = m;
+    im_[k] = 1.0 / m;
+    iI_[k] = 2.0 / (m * s.radius * s.radius);  // I = m R^2 / 2
+    thick_[k] = s.thickness;
+    a_[k] = (1 - s.poisson_ratio * s.poisson_ratio) / s.youngs_modulus;
+    b_[k] = (2 - s.poisson_ratio) / (s.youngs_modulus / (2 * (1 + s.poisson_ratio)));
     rmin = std::min(rmin, s.radius);
   }
   skin_ = d.skin > 0 ? d.skin : 0.3 * rmin;
   // Every disk alike (the paper's monodisperse layers): one set of pair constants for all
   // pairs, no per-pair arrays to stream through in the contact loop.
   uniform_ = true;
-  for (int i = 1; i < n_ && uniform_; ++i)
-    uniform_ = r_[i] == r_[0] && m_[i] == m_[0] && thick_[i] == thick_[0] && a_[i] == a_[0] &&
-               b_[i] == b_[0];
+  for (int k = 1; k < slots_ && uniform_; ++k)
+    uniform_ = r_[k] == r_[0] && m_[k] == m_[0] && thick_[k] == thick_[0] && a_[k] == a_[0] &&
+               b_[k] == b_[0];
   {
     const double nu = scene.beam.poisson_ratio, E = scene.beam.youngs_modulus;
     const double ab = (1 - nu * nu) / E, bb = (2 - nu) / (E / (2 * (1 + nu)));
-    for (int i = 0; i < n_; ++i) {  // disk–beam: R* = R_disk, m* = the disk's mass
+    for (int i = 0; i < slots_; ++i) {  // disk–beam: R* = R_disk, m* = the disk's mass
       beam_k0_.push_back(M_PI * thick_[i] / (a_[i] + ab));
       beam_eog_.push_back((b_[i] + bb) / (a_[i] + ab));
       beam_max_overlap_.push_back(
@@ -222,22 +236,21 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
     }
   }
   for (auto& dof : q_)
-    for (auto& v : dof) v.assign(n_, 0.0);
-  for (auto& v : f_) v.assign(n_, 0.0);
-  fn_sum_.assign(n_, 0.0);
-  for (auto& v : wall_hist_) v.assign(n_, 0.0);
-  beam_hist_.assign(n_, 0.0);
-  in_contact_.assign(n_, 0);
-  beam_touch_.assign(n_, 0);
-  cand_.resize(n_);  // disk-beam search: per-disk slots and scratch
-  for (auto* v : {&bc_idx_, &bc_el_, &bc_fb_, &bc_on_}) v->assign(n_, 0);
+    for (auto& v : dof) v.assign(slots_, 0.0);
+  for (auto& v : f_) v.assign(slots_, 0.0);
+  fn_sum_.assign(slots_, 0.0);
+  for (auto& v : wall_hist_) v.assign(slots_, 0.0);
+  beam_hist_.assign(slots_, 0.0);
+  in_contact_.assign(slots_, 0);
+  beam_touch_.assign(slots_, 0);
+  cand_.resize(slots_);  // disk-beam search: per-disk slots and scratch
+  for (auto* v : {&bc_idx_, &bc_el_, &bc_fb_, &bc_on_}) v->assign(slots_, 0);
   for (auto* v : {&bc_s_, &bc_d2_, &bc_dx_, &bc_dy_, &bc_w_, &bc_fx_, &bc_fy_, &bc_ft_, &bc_fn_,
                   &bc_xi_, &bc_nx_, &bc_ny_, &bc_ld_[0], &bc_ld_[1], &bc_ld_[2], &bc_ld_[3]})
-    v->assign(n_, 0.0);
-  threads_ = std::max(1, d.threads);
-  work_ = std::make_unique<Work[]>(threads_);
-  for (int i = 0; i < n_; ++i) {
-    const auto& s = d.disks[i];
+    v->assign(slots_, 0.0);
+  for (int k = 0; k < n_; ++k) {
+    const auto& s = d.disks[k];
+    const int i = slot_[k];
     q_[0][0][i] = s.x;
     q_[1][0][i] = s.y;
     q_[0][1][i] = s.vx;
@@ -268,7 +281,7 @@ double DemSystem::StableStepEstimate() const {
       (1 - scene_.beam.poisson_ratio * scene_.beam.poisson_ratio) / scene_.beam.youngs_modulus;
   // Disks of the same kind: check the lightest disk and the stiffest material pairing.
   int il = 0;
-  for (int i = 1; i < n_; ++i)
+  for (int i = 1; i < slots_; ++i)
     if (m_[i] < m_[il]) il = i;
   if (n_ > 1) consider({M_PI * thick_[il] / (2 * a_[il]), r_[il] / 2, m_[il] / 2, 1.0});
   const bool walls = scene_.dem.wall_left || scene_.dem.wall_right || scene_.dem.has_floor ||
@@ -278,9 +291,10 @@ double DemSystem::StableStepEstimate() const {
 }
 
 void DemSystem::PlaceInitial(const BeamKinematics& beam0) {
-  for (int i = 0; i < n_; ++i) {
-    const auto& spec = scene_.dem.disks[i];
+  for (int k = 0; k < n_; ++k) {
+    const auto& spec = scene_.dem.disks[k];
     if (!spec.rest_on_beam || beam_.num_nodes() == 0) continue;
+    const int i = slot_[k];
     SurfacePoint sp;
     PointAt(beam_, beam0, q_[0][0][i], &sp);
     // Equilibrium overlap: Fn_el(xi) n_y = m g (bisection: Fn_el increases with xi).
@@ -290,7 +304,7 @@ void DemSystem::PlaceInitial(const BeamKinematics& beam0) {
     const double W = m_[i] * g_ / std::max(sp.ny, 1e-12);
     double lo = 0, hi = 0.5 * kernel_->max_overlap(pc);
     if (W > 0 && kernel_->normal(pc, mc_, hi, 0).fn_el < W)
-      throw std::runtime_error(Where(i, 0) +
+      throw std::runtime_error(Where(k, 0) +
                                ": its weight exceeds what the contact law carries "
                                "within its range of validity");
     for (int it = 0; it < 200 && W > 0; ++it) {
@@ -303,12 +317,13 @@ void DemSystem::PlaceInitial(const BeamKinematics& beam0) {
     q_[1][0][i] = sp.cy + off * sp.ny;
     q_[1][1][i] = sp.w_dot;
   }
-  for (int i = 0; i < n_; ++i) {
+  for (int k = 0; k < n_; ++k) {
+    const int i = slot_[k];
     SurfacePoint sp;
     if (beam_.num_nodes() > 0 &&
         ClosestPoint(beam_, beam0, q_[0][0][i], q_[1][0][i], r_[i] + beam_.half_thickness, &sp)) {
       const double xi = beam_.half_thickness + r_[i] - sp.dist;
-      if (xi > r_[i]) throw std::runtime_error(Where(i, 0) + " starts inside the beam");
+      if (xi > r_[i]) throw std::runtime_error(Where(k, 0) + " starts inside the beam");
       in_contact_[i] = xi > 0;
     }
   }
@@ -319,7 +334,8 @@ void DemSystem::PlaceInitial(const BeamKinematics& beam0) {
   double mo;
   ComputeForces(0.0, beam_.num_nodes() ? &beam0 : nullptr, &load, &c, &mo);
   for (int d = 0; d < 3; ++d)
-    for (int i = 0; i < n_; ++i) {
+    for (int k = 0; k < n_; ++k) {
+      const int i = slot_[k];
       const double acc = f_[d][i] * (d == 2 ? iI_[i] : im_[i]);
       if (gear_) {
         q_[d][1][i] *= h_;
@@ -340,16 +356,18 @@ DemSystem::PairConsts DemSystem::PairConstants(int i, int j) const {
 
 void DemSystem::MaybeRebuild(int known) {
   if (n_ == 0) return;
-  if (known == 0 || (known < 0 && !nl_.NeedsRebuild(q_[0][0].data(), q_[1][0].data(), n_))) return;
-  nl_.Build(q_[0][0].data(), q_[1][0].data(), r_.data(), n_, skin_);
+  if (known == 0 || (known < 0 && !nl_.NeedsRebuild(q_[0][0].data(), q_[1][0].data(), slots_)))
+    return;
+  nl_.Build(q_[0][0].data(), q_[1][0].data(), r_.data(), slots_, skin_, gap_mask_.data());
   // Wall candidates: no disk moves more than skin/2 before the next build, so a disk farther
   // than its radius + skin from a wall cannot touch it until then (its history is zero).
   const DemSpec& d = scene_.dem;
   const bool on[3] = {d.wall_left, d.wall_right, d.has_floor};
-  wall_force_.assign(6 * static_cast<size_t>(n_), 0.0);
+  wall_force_.assign(6 * static_cast<size_t>(slots_), 0.0);
   for (int w = 0; w < 3; ++w) {
     wall_cand_[w].clear();
-    for (int i = 0; i < n_; ++i) {
+    for (int k = 0; k < n_; ++k) {  // in disk order, so in slot order
+      const int i = slot_[k];
       const double x = q_[0][0][i], y = q_[1][0][i];
       const double gap = w == 0 ? x : w == 1 ? scene_.beam.length - x : y - d.floor_y;
       if (on[w] && gap - r_[i] < skin_)
@@ -361,7 +379,7 @@ void DemSystem::MaybeRebuild(int known) {
   const size_t np = nl_.j_.size();
   for (auto* v : {&nl_.rsum_, &nl_.xlim_, &nl_.k0_, &nl_.rstar_, &nl_.mstar_, &nl_.eog_})
     v->resize(uniform_ ? 0 : np);
-  for (int i = 0; i < n_ && !uniform_; ++i)
+  for (int i = 0; i < slots_ && !uniform_; ++i)
     for (int k = nl_.start_[i]; k < nl_.start_[i + 1]; ++k) {
       const PairConsts c = PairConstants(i, nl_.j_[k]);
       nl_.rsum_[k] = c.rsum, nl_.xlim_[k] = c.xlim, nl_.k0_[k] = c.pc.k0;
@@ -385,8 +403,10 @@ void DemSystem::ComputeForces(double t, const BeamKinematics* beam, Eigen::Vecto
   for (int id = 0; id < threads_; ++id) work_[id].cand = 0;
   if (beam) surf_.Prepare(beam_, *beam);
   if (PairRange(0, nl_.num_pairs())) ReportPairBlowUp(t);
-  DiskForces(t, 0, n_, 0, beam != nullptr, false);
-  Finish(0, n_);
+  for (int id = 0; id < threads_; ++id) {  // the blocks, on this thread
+    DiskForces(t, SlotBegin(id), SlotEnd(id), id, beam != nullptr, false);
+    Finish(SlotBegin(id), SlotEnd(id));
+  }
   Tally(load, contacts, max_overlap);
 }
 
@@ -430,9 +450,9 @@ void DemSystem::ReportPairBlowUp(double t) const {
     const PairConsts c = PairConstants(i, j);
     const double xi = c.rsum - std::sqrt(dx * dx + dy * dy);
     if (xi > c.xlim)
-      throw std::runtime_error("blow-up: disks " + std::to_string(i) + " and " + std::to_string(j) +
-                               " overlap by " + Num(xi) + " m at t = " + Num(t) + " s (limit " +
-                               Num(lim) + " of the radius)");
+      throw std::runtime_error("blow-up: disks " + std::to_string(disk_[i]) + " and " +
+                               std::to_string(disk_[j]) + " overlap by " + Num(xi) +
+                               " m at t = " + Num(t) + " s (limit " + Num(lim) + " of the radius)");
   }
   throw std::runtime_error("blow-up: a disk pair overlaps beyond its limit at t = " + Num(t) +
                            " s");
@@ -551,7 +571,7 @@ void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
     for (int k = 0; k < m; ++k) {
       const int i = idx[k];
       if (a.on[k] && (a.xi[k] > r_[i] * lim || a.xi[k] >= beam_max_overlap_[i]))
-        throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " +
+        throw std::runtime_error("blow-up: " + Where(disk_[i], t) + " overlaps the beam by " +
                                  Num(a.xi[k]) + " m (limit " + Num(r_[i] * lim) + " m)");
     }
 }
@@ -673,8 +693,9 @@ void DemSystem::CompliantBeam(double t) {
     const int i = k.disk, sl = k.slot;
     const double xi = k.xi - dxi[a];
     if (xi > r_[i] * scene_.dem.max_overlap_fraction || xi >= beam_max_overlap_[i])
-      throw std::runtime_error("blow-up: " + Where(i, t) + " overlaps the beam by " + Num(xi) +
-                               " m (limit " + Num(r_[i] * scene_.dem.max_overlap_fraction) + " m)");
+      throw std::runtime_error("blow-up: " + Where(disk_[i], t) + " overlaps the beam by " +
+                               Num(xi) + " m (limit " +
+                               Num(r_[i] * scene_.dem.max_overlap_fraction) + " m)");
     bc_on_[sl] = no[a].fn > 0 || xi > 0;
     beam_touch_[i] = static_cast<char>(bc_on_[sl]);
     // Tangential force with the solved normal force, explicit (docs/coupling.md).
@@ -700,7 +721,7 @@ void DemSystem::TouchEvents(double t, int b, int e, int id) {
   if (!diff) return;
   for (int i = b; i < e; ++i)
     if (now[i] != was[i]) {
-      work_[id].events.push_back({t, now[i] ? 2 : 1, i});
+      work_[id].events.push_back({t, now[i] ? 2 : 1, disk_[i]});
       was[i] = now[i];
     }
 }
@@ -766,7 +787,7 @@ int DemSystem::Correct(int b, int e, bool predict, double* moved) {
   // when predicting, the next step's displacement check on the predicted (x, y).
   PassExtras ex;
   ex.m = m_.data(), ex.g = g_, ex.x = q_[0][0].data(), ex.moved = moved;
-  ex.x0 = nl_.x0(n_), ex.y0 = nl_.y0(n_);
+  ex.x0 = nl_.x0(slots_), ex.y0 = nl_.y0(slots_);
   ex.r = r_.data(), ex.fn_sum = fn_sum_.data(), ex.mu_r = mc_.mu_r, ex.h = h_;
   ex.vs = gear_ ? 1.0 / h_ : 1.0;
   double chk = 0;
@@ -848,8 +869,9 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       auto t0 = timed ? Clock::now() : Clock::time_point();
       if (j == 1)  // later: predicted and checked with the previous step's correction
         guard([&] {
-          Predict(part_[id], part_[id + 1]);
-          me.moved = nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), n_, part_[id], part_[id + 1]);
+          Predict(SlotBegin(id), SlotEnd(id));
+          me.moved =
+              nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), slots_, SlotBegin(id), SlotEnd(id));
         });
       if (timed) me.busy_disk += Seconds(Clock::now() - t0);
       if (sync()) return;
@@ -876,7 +898,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       if (sync()) return;
       if (timed) t0 = Clock::now();
       if (id == 0 && nt == 2) ResetPairClaims();  // for the next step (all claims are done)
-      const int b = part_[id], e = part_[id + 1];
+      const int b = SlotBegin(id), e = SlotEnd(id);
       if (!implicit) {
         guard([&] {
           DiskForces(t, b, e, id, beam, false);
@@ -921,6 +943,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
     const int p = work_[id].err_phase.load();
     if (p != kNone && (first < 0 || p < work_[first].err_phase.load())) first = id;
   }
+  ext_stale_ = true;
   if (first >= 0) std::rethrow_exception(work_[first].err);
   if (n > 0) finish_step(n);
   if (th > 1 && (balance_steps_ += n) >= kBalanceSteps) Rebalance();
@@ -974,7 +997,7 @@ void DemSystem::ReportNonFinite(double t, int b, int e) const {
   for (int i = b; i < e; ++i)
     for (int d = 0; d < 3; ++d)
       if (!std::isfinite(q_[d][0][i]) || !std::isfinite(q_[d][1][i]))
-        throw std::runtime_error("blow-up: non-finite state of " + Where(i, t));
+        throw std::runtime_error("blow-up: non-finite state of " + Where(disk_[i], t));
   throw std::runtime_error("blow-up: non-finite state at t = " + Num(t) + " s");
 }
 
@@ -983,7 +1006,7 @@ void DemSystem::CheckEnergy(double t) {
   // one radius under gravity, is a blow-up.
   const double ke = KineticEnergy();
   double scale = 0;
-  for (int i = 0; i < n_; ++i) scale += m_[i] * std::max(g_, 1.0) * r_[i];
+  for (const int i : slot_) scale += m_[i] * std::max(g_, 1.0) * r_[i];
   if (ke_check_ >= 0 && ke > 100 * ke_check_ && ke > scale)
     throw std::runtime_error("blow-up: kinetic energy jumped from " + Num(ke_check_) + " J to " +
                              Num(ke) + " J by t = " + Num(t) + " s");
@@ -996,6 +1019,7 @@ void DemSystem::Partition() {
   // multiples of 8 so that no two threads write one cache line of a per-disk or per-pair array.
   // Any partition gives the same numbers (every phase writes per disk or per pair).
   const int th = threads_, np = nl_.num_pairs();
+  const std::vector<int> old = slot_;
   part_.assign(th + 1, n_);
   ppart_.assign(th + 1, np);
   part_[0] = ppart_[0] = 0;
@@ -1003,12 +1027,17 @@ void DemSystem::Partition() {
   // Weights in ns on this machine's 2385-disk layer (bench/dem_bench, perf).
   constexpr double kDisk = 8.5, kRole = 1.0, kWall = 20, kBeam = 40;
   std::vector<double> cost(n_);
-  for (int i = 0; i < n_; ++i)
-    cost[i] = kDisk +
-              kRole * (nl_.start_[i + 1] - nl_.start_[i] + nl_.tstart_[i + 1] - nl_.tstart_[i]) +
-              (beam_touch_[i] || in_contact_[i] ? kBeam : 0.0);
+  const bool listed = static_cast<int>(nl_.start_.size()) == slots_ + 1;
+  for (int k = 0; k < n_; ++k) {
+    const int i = old[k];
+    cost[k] =
+        kDisk +
+        (listed ? kRole * (nl_.start_[i + 1] - nl_.start_[i] + nl_.tstart_[i + 1] - nl_.tstart_[i])
+                : 0.0) +
+        (beam_touch_[i] || in_contact_[i] ? kBeam : 0.0);
+  }
   for (const auto& wc : wall_cand_)
-    for (const int i : wc) cost[i] += kWall;
+    for (const int i : wc) cost[disk_[i]] += kWall;
   cum_.assign(n_ + 1, 0.0);
   for (int k = 0; k < n_; ++k) cum_[k + 1] = cum_[k] + cost[k];
   for (int id = 0; id < th; ++id) work_[id].busy_disk = work_[id].busy_pair = 0;
@@ -1026,6 +1055,76 @@ void DemSystem::Partition() {
     const int pe = static_cast<int>(static_cast<int64_t>(np) * id / th);
     ppart_[id] = std::clamp((pe + 4) / 8 * 8, ppart_[id - 1], np);
   }
+  Relayout(old);
+}
+
+std::vector<int> DemSystem::SlotsFor(const std::vector<int>& part) const {
+  std::vector<int> slot(n_);
+  for (int t = 0; t + 1 < static_cast<int>(part.size()); ++t)
+    for (int i = part[t]; i < part[t + 1]; ++i) slot[i] = i + gap_ * t;
+  return slot;
+}
+
+void DemSystem::Relayout(const std::vector<int>& old) {
+  slot_ = SlotsFor(part_);
+  disk_.assign(slots_, -1);
+  gap_mask_.assign(slots_, 1);
+  for (int i = 0; i < n_; ++i) disk_[slot_[i]] = i, gap_mask_[slot_[i]] = 0;
+  ext_stale_ = true;
+  if (old.empty() || old == slot_) return;
+  // Every per-disk array: the values of the disks that change slots (those between an old and
+  // a new block edge) to their new slots, zeros in the slots they leave.
+  std::vector<int> moved;
+  for (int i = 0; i < n_; ++i)
+    if (old[i] != slot_[i]) moved.push_back(i);
+  auto move = [&](auto& v, int stride) {
+    if (v.empty()) return;
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    std::vector<T> keep(moved.size() * stride);
+    for (size_t k = 0; k < moved.size(); ++k)
+      for (int c = 0; c < stride; ++c) {
+        T& from = v[static_cast<size_t>(stride) * old[moved[k]] + c];
+        keep[k * stride + c] = from;
+        from = T{};
+      }
+    for (size_t k = 0; k < moved.size(); ++k)
+      for (int c = 0; c < stride; ++c)
+        v[static_cast<size_t>(stride) * slot_[moved[k]] + c] = keep[k * stride + c];
+  };
+  for (auto& dof : q_)
+    for (auto& v : dof) move(v, 1);
+  for (auto& v : f_) move(v, 1);
+  for (auto& v : wall_hist_) move(v, 1);
+  for (auto* v : {&fn_sum_, &beam_hist_}) move(*v, 1);
+  move(wall_force_, 6);
+  for (auto* v : {&in_contact_, &beam_touch_}) move(*v, 1);
+  for (auto* v :
+       {&r_, &m_, &im_, &iI_, &thick_, &a_, &b_, &beam_k0_, &beam_eog_, &beam_max_overlap_})
+    move(*v, 1);
+  std::vector<int> from(moved.size()), to(moved.size());
+  for (size_t k = 0; k < moved.size(); ++k) from[k] = old[moved[k]], to[k] = slot_[moved[k]];
+  nl_.Move(from, to);
+  std::vector<int> map(slots_, -1);  // old slot -> new slot
+  for (int i = 0; i < n_; ++i) map[old[i]] = slot_[i];
+  for (auto& wc : wall_cand_)
+    for (int& i : wc) i = map[i];
+  // The last step's disk–beam contacts stay in their lists (Contacts() reads them); the next
+  // step writes new ones per block.
+  for (int id = 0; id < threads_; ++id)
+    for (int sl = work_[id].base, se = sl + work_[id].cand; sl < se; ++sl)
+      bc_idx_[sl] = map[bc_idx_[sl]];
+}
+
+const Doubles& DemSystem::Positions(int d) const {
+  if (gap_ == 0) return q_[d][0];
+  if (ext_stale_) {
+    for (int c = 0; c < 3; ++c) {
+      ext_pos_[c].resize(n_);
+      for (int i = 0; i < n_; ++i) ext_pos_[c][i] = q_[c][0][slot_[i]];
+    }
+    ext_stale_ = false;
+  }
+  return ext_pos_[d];
 }
 
 void DemSystem::Rebalance() {
@@ -1044,24 +1143,30 @@ void DemSystem::Rebalance() {
     td += sd[id] = cd / w.busy_disk;  // speeds: units per second
     tp += sp[id] = cp / w.busy_pair;
   }
+  const std::vector<int> old = slot_;
   double fd = 0, fp = 0;
   for (int id = 1; id < th; ++id) {
     fd += sd[id - 1] / td, fp += sp[id - 1] / tp;
     const double target = fd * cum_[n_];
     const int et =
         static_cast<int>(std::lower_bound(cum_.begin(), cum_.end(), target) - cum_.begin());
-    const int ed = (part_[id] + et) / 2, ep = static_cast<int>((ppart_[id] + fp * np) / 2);
+    // A disk edge moves only for more than kEdgeBand disks of imbalance (moving it moves the
+    // disks between the two edges to other slots, Relayout); the pair edges move freely.
+    const int ed = std::abs(et - part_[id]) > kEdgeBand ? (part_[id] + et) / 2 : part_[id];
+    const int ep = static_cast<int>((ppart_[id] + fp * np) / 2);
     part_[id] = std::clamp((ed + 4) / 8 * 8, part_[id - 1], n_);
     ppart_[id] = std::clamp((ep + 4) / 8 * 8, ppart_[id - 1], np);
   }
   for (int id = 0; id < th; ++id) work_[id].busy_disk = work_[id].busy_pair = 0;
   balance_steps_ = 0;
+  Relayout(old);
 }
 
 double DemSystem::KineticEnergy() const {
   double e = 0;
-  for (int i = 0; i < n_; ++i) {
-    const double vx = velocity(0, i), vy = velocity(1, i), w = velocity(2, i);
+  for (int k = 0; k < n_; ++k) {
+    const int i = slot_[k];
+    const double vx = velocity(0, k), vy = velocity(1, k), w = velocity(2, k);
     e += 0.5 * m_[i] * (vx * vx + vy * vy) + 0.5 / iI_[i] * w * w;
   }
   return e;
@@ -1079,13 +1184,14 @@ void DemSystem::Advance(double t_start, int n) { Run(t_start, n, nullptr, nullpt
 
 std::vector<ContactRecord> DemSystem::Contacts() const {
   std::vector<ContactRecord> out;
-  std::vector<int> slot(n_, -1);  // each disk's disk–beam contact of the last step
+  std::vector<int> slot(slots_, -1);  // each disk's disk–beam contact of the last step
   for (int id = 0; id < threads_; ++id)
     for (int sl = work_[id].base, se = sl + work_[id].cand; sl < se; ++sl)
       if (bc_on_[sl]) slot[bc_idx_[sl]] = sl;
   const double* x = q_[0][0].data();
   const double* y = q_[1][0].data();
-  for (int i = 0; i < n_; ++i) {
+  for (int a = 0; a < n_; ++a) {  // disk a in slot i
+    const int i = slot_[a];
     for (int k = nl_.start_[i]; k < nl_.start_[i + 1]; ++k) {
       const int j = nl_.j_[k];
       const double dx = x[i] - x[j], dy = y[i] - y[j], rs = r_[i] + r_[j];
@@ -1093,7 +1199,7 @@ std::vector<ContactRecord> DemSystem::Contacts() const {
       if (d2 >= rs * rs) continue;
       const double d = std::sqrt(d2), nx = dx / d, ny = dy / d, xi = rs - d;
       const double fx = pfx_[k], fy = pfy_[k];
-      out.push_back({i, j, x[j] + (r_[j] - 0.5 * xi) * nx, y[j] + (r_[j] - 0.5 * xi) * ny,
+      out.push_back({a, disk_[j], x[j] + (r_[j] - 0.5 * xi) * nx, y[j] + (r_[j] - 0.5 * xi) * ny,
                      fx * nx + fy * ny, -fx * ny + fy * nx});
     }
     const DemSpec& d = scene_.dem;
@@ -1106,12 +1212,12 @@ std::vector<ContactRecord> DemSystem::Contacts() const {
       const double fx = wall_force_[6 * i + 2 * w], fy = wall_force_[6 * i + 2 * w + 1];
       const double nx = wn[w][0], ny = wn[w][1];
       out.push_back(
-          {i, -1 - w, x[i] - r_[i] * nx, y[i] - r_[i] * ny, fx * nx + fy * ny, -fx * ny + fy * nx});
+          {a, -1 - w, x[i] - r_[i] * nx, y[i] - r_[i] * ny, fx * nx + fy * ny, -fx * ny + fy * nx});
     }
     if (const int sl = slot[i]; sl >= 0) {
       const double fx = bc_fx_[sl], fy = bc_fy_[sl], nx = bc_nx_[sl], ny = bc_ny_[sl];
       const double ht = beam_.half_thickness;
-      out.push_back({i, -4, beam_.x[bc_el_[sl]] + bc_s_[sl] + ht * nx, bc_w_[sl] + ht * ny,
+      out.push_back({a, -4, beam_.x[bc_el_[sl]] + bc_s_[sl] + ht * nx, bc_w_[sl] + ht * ny,
                      fx * nx + fy * ny, -fx * ny + fy * nx});
     }
   }

@@ -78,13 +78,21 @@ class DemSystem {
   void Advance(double t_start, int n);
 
   int num_disks() const { return n_; }
-  const Doubles& x() const { return q_[0][0]; }
-  const Doubles& y() const { return q_[1][0]; }
-  const Doubles& phi() const { return q_[2][0]; }
+  /// Positions and angles of the disks, in disk order.
+  const Doubles& x() const { return Positions(0); }
+  const Doubles& y() const { return Positions(1); }
+  const Doubles& phi() const { return Positions(2); }
   /// Velocity of DOF d (0 x, 1 y, 2 rotation) of disk i.
-  double velocity(int d, int i) const { return gear_ ? q_[d][1][i] / h_ : q_[d][1][i]; }
-  double mass(int i) const { return m_[i]; }
-  double radius(int i) const { return r_[i]; }
+  double velocity(int d, int i) const {
+    const int s = slot_[i];
+    return gear_ ? q_[d][1][s] / h_ : q_[d][1][s];
+  }
+  double mass(int i) const { return m_[slot_[i]]; }
+  double radius(int i) const { return r_[slot_[i]]; }
+  /// Where disk i's values are stored (see `slot_`); neighbors() is in slots.
+  int slot(int i) const { return slot_[i]; }
+  /// The disk stored in slot s, or -1 for a slot of the gap between two threads' blocks.
+  int disk_at(int s) const { return disk_[s]; }
   double KineticEnergy() const;
   /// Reactions of the last DEM step (Window() also returns their window average).
   const Reactions& reactions() const { return react_; }
@@ -92,6 +100,7 @@ class DemSystem {
   const Reactions& impulses() const { return impulse_; }
   /// The computed stable DEM step (s): contact period / 20 at 1 % overlap, smallest pair.
   double StableStep() const { return dt_stable_; }
+  /// The neighbour list, over slots (slot(), disk_at()).
   const NeighborList& neighbors() const { return nl_; }
 
   std::vector<ContactEvent> TakeEvents();
@@ -153,10 +162,27 @@ class DemSystem {
   void Rebalance();
   void CheckEnergy(double t);
   double StableStepEstimate() const;
+  /// The slots of the disks for the blocks part_ (slot_, disk_, gap_mask_), and every
+  /// per-disk array and the neighbour list moved from the slots `old` (Partition, Rebalance).
+  void Relayout(const std::vector<int>& old);
+  std::vector<int> SlotsFor(const std::vector<int>& part) const;
+  int SlotBegin(int t) const { return part_[t] + gap_ * t; }  ///< thread t's first slot
+  int SlotEnd(int t) const { return part_[t + 1] + gap_ * t; }
+  const Doubles& Positions(int d) const;
 
   const Scene& scene_;
   BeamGeometry beam_;
   int n_ = 0;
+  // Storage: disk i's per-disk values sit in slot_[i] = i + gap_ * (its thread block). Each
+  // block is followed by gap_ unused slots (4 KB of doubles), so that no 4 KB page holds data
+  // of two threads: the corrector's streams scale ×1.85 on two threads instead of ×1.35
+  // (bench/corrector_layout_bench). One thread: no gap, slot = disk. The slots move with the
+  // block edges (Relayout); no number depends on them.
+  int gap_ = 0, slots_ = 0;
+  std::vector<int> slot_, disk_;            ///< disk -> slot; slot -> disk (-1: a gap slot)
+  Chars gap_mask_;                          ///< per slot: 1 in a gap
+  mutable std::array<Doubles, 3> ext_pos_;  ///< x(), y(), phi() in disk order (gap_ > 0)
+  mutable bool ext_stale_ = true;
   double h_;
   bool gear_;
   double g_;

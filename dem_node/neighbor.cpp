@@ -25,11 +25,16 @@ double NeighborList::MaxMoved2(const double* x, const double* y, int n, int b, i
   return worst;
 }
 
-void NeighborList::Build(const double* x, const double* y, const double* r, int n, double skin) {
+void NeighborList::Build(const double* x, const double* y, const double* r, int n, double skin,
+                         const char* skip) {
   ++builds_;
   skin_ = skin;
-  double rmax = 0, xmin = x[0], xmax = x[0], ymin = y[0], ymax = y[0];
+  int first = 0;
+  while (skip && first < n && skip[first]) ++first;
+  if (first == n) first = 0;
+  double rmax = 0, xmin = x[first], xmax = x[first], ymin = y[first], ymax = y[first];
   for (int i = 0; i < n; ++i) {
+    if (skip && skip[i]) continue;
     rmax = std::max(rmax, r[i]);
     xmin = std::min(xmin, x[i]);
     xmax = std::max(xmax, x[i]);
@@ -44,6 +49,7 @@ void NeighborList::Build(const double* x, const double* y, const double* r, int 
   std::vector<int> cell(n);
   // Insert in decreasing index so each cell's chain runs in increasing index (determinism).
   for (int i = n - 1; i >= 0; --i) {
+    if (skip && skip[i]) continue;
     const int cx = std::min(nx - 1, static_cast<int>((x[i] - xmin) / cs));
     const int cy = std::min(ny - 1, static_cast<int>((y[i] - ymin) / cs));
     cell[i] = cy * nx + cx;
@@ -57,6 +63,7 @@ void NeighborList::Build(const double* x, const double* y, const double* r, int 
   std::vector<int> cand;
   for (int i = 0; i < n; ++i) {
     start[i] = static_cast<int>(jj.size());
+    if (skip && skip[i]) continue;
     const int cx = cell[i] % nx, cy = cell[i] / nx;
     cand.clear();
     for (int oy = -1; oy <= 1; ++oy)
@@ -95,6 +102,32 @@ void NeighborList::Build(const double* x, const double* y, const double* r, int 
     for (int k = start_[i]; k < start_[i + 1]; ++k) tpair_[fill[j_[k]]++] = k;
   x0_.assign(x, x + n);
   y0_.assign(y, y + n);
+}
+
+void NeighborList::Move(const std::vector<int>& from, const std::vector<int>& to) {
+  if (start_.empty()) return;  // no list yet
+  const int n = static_cast<int>(start_.size()) - 1;
+  // Pairs keep their order: the moved particles' pairs get the new index, the CSR starts
+  // are rebuilt from the per-index counts.
+  for (size_t k = 0; k < from.size(); ++k) {
+    const int a = from[k], b = to[k];
+    for (int p = start_[a]; p < start_[a + 1]; ++p) i_[p] = b;
+    for (int q = tstart_[a]; q < tstart_[a + 1]; ++q) j_[tpair_[q]] = b;
+  }
+  for (std::vector<int>* v : {&start_, &tstart_}) {
+    std::vector<int>& c = *v;
+    for (int i = n; i > 0; --i) c[i] -= c[i - 1];  // counts at c[i + 1]
+    std::vector<int> cnt(from.size());
+    for (size_t k = 0; k < from.size(); ++k) cnt[k] = c[from[k] + 1], c[from[k] + 1] = 0;
+    for (size_t k = 0; k < from.size(); ++k) c[to[k] + 1] = cnt[k];
+    for (int i = 0; i < n; ++i) c[i + 1] += c[i];
+  }
+  if (static_cast<int>(x0_.size()) == n) {
+    std::vector<double> x(from.size()), y(from.size());
+    for (size_t k = 0; k < from.size(); ++k) x[k] = x0_[from[k]], y[k] = y0_[from[k]];
+    for (size_t k = 0; k < from.size(); ++k) x0_[from[k]] = y0_[from[k]] = 0;
+    for (size_t k = 0; k < from.size(); ++k) x0_[to[k]] = x[k], y0_[to[k]] = y[k];
+  }
 }
 
 }  // namespace gleb::dem

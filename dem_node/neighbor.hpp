@@ -13,8 +13,14 @@ namespace gleb::dem {
 
 class NeighborList {
  public:
-  /// Rebuilds the list for particles within r_i + r_j + skin; carries history over.
-  void Build(const double* x, const double* y, const double* r, int n, double skin);
+  /// Rebuilds the list for particles within r_i + r_j + skin; carries history over. skip
+  /// (optional, per particle): 1 for an index that is no particle (it gets no pairs).
+  void Build(const double* x, const double* y, const double* r, int n, double skin,
+             const char* skip = nullptr);
+  /// Particles move from index from[k] to to[k] (indices that hold no particle, or are left
+  /// by one); every index keeps its order relative to the others, so the pairs keep their
+  /// order and history.
+  void Move(const std::vector<int>& from, const std::vector<int>& to);
   /// True when some particle moved more than skin/2 since the last build.
   bool NeedsRebuild(const double* x, const double* y, int n) const;
   /// Largest squared displacement since the last build over particles [b, e) (-1 if the list
