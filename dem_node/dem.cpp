@@ -1115,6 +1115,17 @@ void DemSystem::Relayout(const std::vector<int>& old) {
       bc_idx_[sl] = map[bc_idx_[sl]];
 }
 
+void DemSystem::SetBlocks(const std::vector<int>& part) {
+  if (static_cast<int>(part.size()) != threads_ + 1 || part.front() != 0 || part.back() != n_ ||
+      !std::is_sorted(part.begin(), part.end()))
+    throw std::invalid_argument("SetBlocks: need 0 = part[0] <= ... <= part[threads] = disks");
+  for (int id = 1; id < threads_; ++id)
+    if (part[id] % 8) throw std::invalid_argument("SetBlocks: block edges on multiples of 8");
+  const std::vector<int> old = slot_;
+  part_ = part;
+  Relayout(old);
+}
+
 const Doubles& DemSystem::Positions(int d) const {
   if (gap_ == 0) return q_[d][0];
   if (ext_stale_) {

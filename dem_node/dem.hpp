@@ -102,6 +102,10 @@ class DemSystem {
   double StableStep() const { return dt_stable_; }
   /// The neighbour list, over slots (slot(), disk_at()).
   const NeighborList& neighbors() const { return nl_; }
+  /// Sets the first disk of each thread's block (part[0] = 0, part[threads] = number of disks,
+  /// increasing, multiples of 8), as Partition and Rebalance do: for tests, which check that
+  /// moving the blocks changes no number. Rebalance moves them on from there.
+  void SetBlocks(const std::vector<int>& part);
 
   std::vector<ContactEvent> TakeEvents();
   /// Every open contact with the forces of the last DEM step, in a fixed order.

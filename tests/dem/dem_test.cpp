@@ -359,6 +359,91 @@ TEST(DemThreads, ResultsAreBitwiseIndependentOfTheThreadCount) {
   EXPECT_TRUE(x[0] == x[1]);
 }
 
+// With several threads each block of per-disk values is followed by a gap in the storage; the
+// disks between an old and a new block edge move to other slots (Relayout). Moving the edges
+// back and forth mid-run, to either side and by more than a gap, changes no number: the same
+// motion as on one thread, bitwise, and the disks' contacts in disk order.
+TEST(DemThreads, MovingTheBlocksChangesNoNumber) {
+  std::vector<double> x[2];
+  std::vector<std::string> contacts[2];
+  for (int th = 1; th <= 2; ++th) {
+    Sim s(Base("integrator = \"gear5\"\nthreads = " + std::to_string(th) +
+                   "\n[dem.walls]\nleft = true\nright = true\nfloor = 1.25e-4\n" + Layer(636),
+               "tangential = \"mindlin\"\nrolling = \"constant\"", 4e-7));
+    const int n = s.dem->num_disks();
+    for (const int edge : {8, 600, 104, 320, 632}) {
+      if (th == 2) {
+        s.dem->SetBlocks({0, edge, n});
+        ASSERT_EQ(s.dem->slot(edge - 1), edge - 1);  // thread 0's block: no gap before it
+        ASSERT_EQ(s.dem->slot(edge), edge + 512);    // thread 1's after the gap
+        ASSERT_EQ(s.dem->disk_at(edge), -1);
+      }
+      s.Run(300);
+    }
+    x[th - 1].assign(s.dem->x().begin(), s.dem->x().end());
+    x[th - 1].insert(x[th - 1].end(), s.dem->y().begin(), s.dem->y().end());
+    x[th - 1].insert(x[th - 1].end(), s.dem->phi().begin(), s.dem->phi().end());
+    for (int i = 0; i < n; ++i) x[th - 1].push_back(s.dem->velocity(2, i));
+    for (const auto& c : s.dem->Contacts()) {
+      std::ostringstream o;
+      o.precision(17);
+      o << c.a << " " << c.b << " " << c.x << " " << c.y << " " << c.fn << " " << c.ft;
+      contacts[th - 1].push_back(o.str());
+    }
+  }
+  EXPECT_TRUE(x[0] == x[1]);
+  EXPECT_GT(contacts[0].size(), 600u);
+  EXPECT_TRUE(contacts[0] == contacts[1]);
+  EXPECT_THROW(
+      {
+        Sim s(Base("threads = 2\n" + Layer(159), "", 4e-7));
+        s.dem->SetBlocks({0, 77, 159});
+      },
+      std::invalid_argument);
+}
+
+// NeighborList::Move: particles moved to other indices (keeping their order) give the list a
+// fresh build at the new indices gives, and keep their pairs' history.
+TEST(DemNeighbors, MoveKeepsThePairsAndTheirHistory) {
+  // A 5 x 4 grid of touching particles at indices 0..9 and 20..29 (10..19 hold none).
+  const int n = 40;
+  std::vector<double> x(n, 0.0), y(n, 0.0), r(n, 1.0);
+  std::vector<char> none(n, 1);
+  auto place = [&](std::vector<int> at) {
+    std::fill(none.begin(), none.end(), 1);
+    for (size_t k = 0; k < at.size(); ++k)
+      x[at[k]] = 1.9 * (k % 5), y[at[k]] = 1.9 * (k / 5), none[at[k]] = 0;
+  };
+  std::vector<int> a, b;
+  for (int k = 0; k < 20; ++k) a.push_back(k < 10 ? k : k + 10);  // the gap after 10 particles
+  for (int k = 0; k < 20; ++k) b.push_back(k < 14 ? k : k + 6);   // ... after 14
+  place(a);
+  NeighborList moved;
+  moved.Build(x.data(), y.data(), r.data(), n, 0.05, none.data());
+  ASSERT_EQ(moved.num_pairs(), 31);  // 4 x 4 along the rows, 5 x 3 across
+  for (int k = 0; k < moved.num_pairs(); ++k) moved.hist_[k] = 1.0 + k;
+  std::vector<int> from, to;
+  for (int k = 0; k < 20; ++k)
+    if (a[k] != b[k]) from.push_back(a[k]), to.push_back(b[k]);
+  moved.Move(from, to);
+  std::vector<double> xs = x, ys = y;
+  std::fill(x.begin(), x.end(), 0.0);
+  std::fill(y.begin(), y.end(), 0.0);
+  for (int k = 0; k < 20; ++k) x[b[k]] = xs[a[k]], y[b[k]] = ys[a[k]];
+  place(b);
+  NeighborList fresh;
+  fresh.Build(x.data(), y.data(), r.data(), n, 0.05, none.data());
+  EXPECT_EQ(moved.start_, fresh.start_);
+  EXPECT_EQ(moved.i_, fresh.i_);
+  EXPECT_EQ(moved.j_, fresh.j_);
+  EXPECT_EQ(moved.tstart_, fresh.tstart_);
+  EXPECT_EQ(moved.tpair_, fresh.tpair_);
+  for (int k = 0; k < moved.num_pairs(); ++k) EXPECT_EQ(moved.hist_[k], 1.0 + k);
+  EXPECT_EQ(moved.MaxMoved2(x.data(), y.data(), n, 0, n), 0.0);  // the build positions moved too
+  for (int i = 10; i < 14; ++i) EXPECT_GT(moved.start_[i + 1], moved.start_[i]) << i;
+  for (int i = 14; i < 20; ++i) EXPECT_EQ(moved.start_[i + 1], moved.start_[i]) << i;
+}
+
 // The pair loop is built for the generic ISA, AVX2 and AVX-512 (dem_node/pair_kernel.cpp); on a
 // moving layer with every contact term the builds this CPU runs agree bitwise. A CPU without
 // AVX-512 (or AVX2) runs the best it has for those cases, so they compare equal trivially; the
