@@ -167,54 +167,31 @@ GLEB_ISA_VARIANTS(void, GearP, (GLEB_Q6, int b, int e),
                   GearPredictLoop(q0, q1, q2, q3, q4, q5, b, e))
 GLEB_ISA_VARIANTS(void, VerletP, (GLEB_Q4, double h, int b, int e),
                   VerletPredictLoop(q0, q1, q2, q3, h, b, e))
-GLEB_ISA_VARIANTS(double, GearC0,
-                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
-                   int e),
-                  (GearCorrectLoop<false, kPlain>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
-GLEB_ISA_VARIANTS(double, GearC1,
-                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
-                   int e),
-                  (GearCorrectLoop<true, kPlain>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
-GLEB_ISA_VARIANTS(double, GearC0Y,
-                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
-                   int e),
-                  (GearCorrectLoop<false, kYPass>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
-GLEB_ISA_VARIANTS(double, GearC1Y,
-                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
-                   int e),
-                  (GearCorrectLoop<true, kYPass>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
-GLEB_ISA_VARIANTS(double, GearC0R,
-                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
-                   int e),
-                  (GearCorrectLoop<false, kRollPass>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
-GLEB_ISA_VARIANTS(double, GearC1R,
-                  (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b,
-                   int e),
-                  (GearCorrectLoop<true, kRollPass>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
-GLEB_ISA_VARIANTS(double, VerletC0,
-                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
-                   int e),
-                  (VerletCorrectLoop<false, kPlain>(q0, q1, q2, q3, f, im, h, x, b, e)))
-GLEB_ISA_VARIANTS(double, VerletC1,
-                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
-                   int e),
-                  (VerletCorrectLoop<true, kPlain>(q0, q1, q2, q3, f, im, h, x, b, e)))
-GLEB_ISA_VARIANTS(double, VerletC0Y,
-                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
-                   int e),
-                  (VerletCorrectLoop<false, kYPass>(q0, q1, q2, q3, f, im, h, x, b, e)))
-GLEB_ISA_VARIANTS(double, VerletC1Y,
-                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
-                   int e),
-                  (VerletCorrectLoop<true, kYPass>(q0, q1, q2, q3, f, im, h, x, b, e)))
-GLEB_ISA_VARIANTS(double, VerletC0R,
-                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
-                   int e),
-                  (VerletCorrectLoop<false, kRollPass>(q0, q1, q2, q3, f, im, h, x, b, e)))
-GLEB_ISA_VARIANTS(double, VerletC1R,
-                  (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b,
-                   int e),
-                  (VerletCorrectLoop<true, kRollPass>(q0, q1, q2, q3, f, im, h, x, b, e)))
+// The correctors: predicting or not, times the three kinds of pass.
+#define GLEB_GEAR_C(NAME, PREDICT, KIND)                                                         \
+  GLEB_ISA_VARIANTS(                                                                             \
+      double, NAME,                                                                              \
+      (GLEB_Q6, const double* f, const double* im, double s, const PassExtras& x, int b, int e), \
+      (GearCorrectLoop<PREDICT, KIND>(q0, q1, q2, q3, q4, q5, f, im, s, x, b, e)))
+#define GLEB_VERLET_C(NAME, PREDICT, KIND)                                                       \
+  GLEB_ISA_VARIANTS(                                                                             \
+      double, NAME,                                                                              \
+      (GLEB_Q4, const double* f, const double* im, double h, const PassExtras& x, int b, int e), \
+      (VerletCorrectLoop<PREDICT, KIND>(q0, q1, q2, q3, f, im, h, x, b, e)))
+GLEB_GEAR_C(GearC0, false, kPlain)
+GLEB_GEAR_C(GearC1, true, kPlain)
+GLEB_GEAR_C(GearC0Y, false, kYPass)
+GLEB_GEAR_C(GearC1Y, true, kYPass)
+GLEB_GEAR_C(GearC0R, false, kRollPass)
+GLEB_GEAR_C(GearC1R, true, kRollPass)
+GLEB_VERLET_C(VerletC0, false, kPlain)
+GLEB_VERLET_C(VerletC1, true, kPlain)
+GLEB_VERLET_C(VerletC0Y, false, kYPass)
+GLEB_VERLET_C(VerletC1Y, true, kYPass)
+GLEB_VERLET_C(VerletC0R, false, kRollPass)
+GLEB_VERLET_C(VerletC1R, true, kRollPass)
+#undef GLEB_GEAR_C
+#undef GLEB_VERLET_C
 GLEB_ISA_VARIANTS(void, Grav, (double* fy, const double* m, double g, int b, int e),
                   GravityLoop(fy, m, g, b, e))
 GLEB_ISA_VARIANTS(void, Roll,
