@@ -66,10 +66,10 @@ namespace {
 // Hermite cubics in powers of s for elements [0, ne): N0 = 1 - 3 s^2/l^2 + 2 s^3/l^3,
 // N1 = s - 2 s^2/l + s^3/l^2, N2 = 3 s^2/l^2 - 2 s^3/l^3, N3 = -s^2/l + s^3/l^2; coefficients
 // 4 per element, `stride` apart.
-void Cubics(const double* __restrict x, const double* __restrict q, double* __restrict c,
+void Cubics(const double* __restrict ils, const double* __restrict q, double* __restrict c,
             int stride, int ne) {
   for (int e = 0; e < ne; ++e) {
-    const double l = x[e + 1] - x[e], il = 1 / l, il2 = il * il;
+    const double il = ils[e], il2 = il * il;
     const double w0 = q[2 * e], t0 = q[2 * e + 1], w1 = q[2 * e + 2], t1 = q[2 * e + 3];
     double* ce = c + stride * e;
     ce[0] = w0;
@@ -88,6 +88,8 @@ void BeamSurface::SetGeometry(const BeamGeometry& g) {
   g_ = &g;
   x0_ = ne > 0 ? g.x[0] : 0, xn_ = ne > 0 ? g.x[ne] : 0;
   c_.resize(8 * static_cast<size_t>(std::max(ne, 0)));
+  il_.resize(std::max(ne, 0));
+  for (int e = 0; e < ne; ++e) il_[e] = 1 / (g.x[e + 1] - g.x[e]);
   wmax_.resize(std::max(ne, 0));
   wn_.resize(std::max(ne, 0));
   // A uniform mesh finds its first element by division instead of a binary search.
@@ -134,12 +136,12 @@ void BeamSurface::PrepareWindow(const BeamGeometry& g, const Eigen::VectorXd& u0
     return;
   }
   const double* x = g.x.data();
-  Cubics(x, u0.data(), c_.data(), 8, ne);
-  Cubics(x, v.data(), c_.data() + 4, 8, ne);
+  Cubics(il_.data(), u0.data(), c_.data(), 8, ne);
+  Cubics(il_.data(), v.data(), c_.data() + 4, 8, ne);
   tau_ = tau_a;
   // The control values are linear in tau: the bound of the window is the higher of its ends.
-  const Eigen::VectorXd ua = u0 + tau_a * v, ub = u0 + tau_b * v;
-  top_ = Bounds(x, ua.data(), ub.data(), wmax_.data(), wn_.data(), ne);
+  ua_ = u0 + tau_a * v, ub_ = u0 + tau_b * v;
+  top_ = Bounds(x, ua_.data(), ub_.data(), wmax_.data(), wn_.data(), ne);
 }
 
 void BeamSurface::SetTime(double tau) { tau_ = tau; }

@@ -103,7 +103,9 @@ class BeamSurface {
   void SetGeometry(const BeamGeometry& g);
   /// Per element: 4 coefficients of w at tau = 0, 4 of w_dot (w at tau_: the sum).
   std::vector<double> c_;
-  std::vector<double> wn_;  ///< per element: the higher bound of its neighbours
+  std::vector<double> il_;   ///< per element: 1 / its length
+  Eigen::VectorXd ua_, ub_;  ///< PrepareWindow's scratch: the DOFs at the window's ends
+  std::vector<double> wn_;   ///< per element: the higher bound of its neighbours
   double tau_ = 0;
   std::vector<double> wmax_;  ///< per element: an upper bound of w over it
   double top_ = 0;

@@ -824,7 +824,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
     else  // explicit: the start state carried on with its rates
       surf_.PrepareWindow(beam_, bw->start.u, bw->start.v, h_, n * h_), surf_.SetTime(h_);
   };
-  Eigen::VectorXd load;
+  Eigen::VectorXd& load = step_load_;
   auto finish_step = [&](int j) {  // the sums of step j (one thread)
     int c;
     double mo;

@@ -228,6 +228,7 @@ class DemSystem {
   int threads_ = 1;
   std::vector<ContactEvent> events_;
   Reactions react_, impulse_;
+  Eigen::VectorXd step_load_;  ///< Run's scratch: one step's nodal load
   double dt_stable_ = 0;
   double ke_check_ = -1;
   int64_t steps_ = 0;
