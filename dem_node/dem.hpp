@@ -127,24 +127,23 @@ class DemSystem {
   /// their blocks in one parallel region for all n steps, two barriers per step (dem.cpp).
   /// `bw` null: no beam; `res` null: nothing accumulated (DEM-only stepping).
   void Run(double t_start, int n, const BeamWindow* bw, WindowResult* res);
-  // The phases of a step over disks [b, e) or pairs [kb, ke).
+  // The phases of a step over the slots [b, e) of a block (slot_) or pairs [kb, ke).
   void Predict(int b, int e);
   int PairRange(int kb, int ke);  ///< nonzero: some pair overlaps beyond its limit
   int ClaimPairs(int id);         ///< two threads: PairRange over the pairs this one takes
   void ResetPairClaims();
   void Gather(int b, int e);
-  /// Pair sums, walls and disk–beam contacts of disks [b, e) by thread `id` (per-disk outputs
+  /// Pair sums, walls and disk–beam contacts of slots [b, e) by thread `id` (per-disk outputs
   /// only; Tally sums them). implicit: only the beam search (CompliantBeam does the rest).
   void DiskForces(double t, int b, int e, int id, bool beam, bool implicit);
   void BeamBlock(double t, int b, int e, int id, bool implicit);
   void CompliantBeam(double t);  ///< the disk–beam contacts against the FEM's compliance
   /// Gravity and rolling resistance on the forces (ComputeForces; Run has them in Correct).
   void Finish(int b, int e);
-  /// The corrector with gravity and rolling resistance on the forces; nonzero iff some position or
-  /// velocity is not finite. predict: then the next step's predictor in the same pass (Run: for
-  /// every step of a window but the last), and *moved = NeighborList::MaxMoved2 of the predicted
-  /// positions
-  /// (-1 if the list is for another count).
+  /// The corrector of slots [b, e) with gravity and rolling resistance on the forces; nonzero
+  /// iff some position or velocity is not finite. predict: then the next step's predictor in the
+  /// same pass (Run: for every step of a window but the last), and *moved =
+  /// NeighborList::MaxMoved2 of the predicted positions (-1 if the list is for another count).
   int Correct(int b, int e, bool predict, double* moved);
   void TouchEvents(double t, int b, int e, int id);
   /// The step's reactions, nodal load on the beam, beam contacts and largest overlap, summed
@@ -193,7 +192,7 @@ class DemSystem {
   ModelConst mc_;
   double skin_;
   bool uniform_ = false;  ///< every disk alike: one set of pair constants
-  // Per disk.
+  // Per disk, in its slot (slot_; the gap slots copy disk 0).
   std::vector<double> r_, m_, im_, iI_, thick_, a_ /* (1-nu^2)/E */, b_ /* (2-nu)/G */;
   // q_[d][k][i]: DOF d (x, y, phi), derivative k: Verlet k = 0 value, 1 rate, 2 acceleration;
   // Gear: scaled derivatives r_k = h^k / k! d^k q / dt^k.
@@ -206,15 +205,16 @@ class DemSystem {
   std::unique_ptr<Kernel> kernel_;
   // Walls (left, right, floor): tangential history per disk.
   std::array<Doubles, 3> wall_hist_;
-  Doubles wall_force_;                         ///< per disk and wall: fx, fy on the disk
-  std::array<std::vector<int>, 3> wall_cand_;  ///< disks near each wall at the last build
+  Doubles wall_force_;  ///< per disk and wall: fx, fy on the disk
+  /// The slots of the disks near each wall at the last build.
+  std::array<std::vector<int>, 3> wall_cand_;
   Doubles beam_hist_;
   Chars in_contact_, beam_touch_;
   BeamSurface surf_;  ///< the beam of the current DEM step
   // Disk–beam law constants per disk (R* = R, m* = m) and where the law ends.
   std::vector<double> beam_k0_, beam_eog_, beam_max_overlap_;
-  // Disk–beam slots, one per disk (a thread's block [b, e) uses slots [b, e)), kept until
-  // the next step: the candidates, their raw closest points (RawPoints) and the contacts
+  // Disk–beam candidate lists, one entry per slot (a block [b, e) lists its own from b), kept
+  // until the next step: the candidates, their raw closest points (RawPoints) and the contacts
   // (BeamArgs: forces, overlap, normal, whether it touches, nodal loads fy N_q).
   Ints bc_idx_, bc_el_, bc_fb_, bc_on_;
   Doubles bc_s_, bc_d2_, bc_dx_, bc_dy_, bc_w_;
