@@ -205,8 +205,7 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
   // Per-disk constants in the disks' slots; the gap slots copy disk 0 (never used).
   for (auto* v : {&r_, &m_, &im_, &iI_, &thick_, &a_, &b_}) v->assign(slots_, 1.0);
   double rmin = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < slots_; ++k) {
-    if (n_ == 0) break;
+  for (int k = 0; k < slots_ && n_ > 0; ++k) {
     const auto& s = d.disks[disk_[k] >= 0 ? disk_[k] : 0];
     r_[k] = s.radius;
     const double m = s.density * M_PI * s.radius * s.radius * s.thickness;  // SPEC §1
@@ -1077,19 +1076,10 @@ void DemSystem::Relayout(const std::vector<int>& old) {
   std::vector<int> moved;
   for (int i = 0; i < n_; ++i)
     if (old[i] != slot_[i]) moved.push_back(i);
+  std::vector<int> from(moved.size()), to(moved.size());
+  for (size_t k = 0; k < moved.size(); ++k) from[k] = old[moved[k]], to[k] = slot_[moved[k]];
   auto move = [&](auto& v, int stride) {
-    if (v.empty()) return;
-    using T = typename std::decay_t<decltype(v)>::value_type;
-    std::vector<T> keep(moved.size() * stride);
-    for (size_t k = 0; k < moved.size(); ++k)
-      for (int c = 0; c < stride; ++c) {
-        T& from = v[static_cast<size_t>(stride) * old[moved[k]] + c];
-        keep[k * stride + c] = from;
-        from = T{};
-      }
-    for (size_t k = 0; k < moved.size(); ++k)
-      for (int c = 0; c < stride; ++c)
-        v[static_cast<size_t>(stride) * slot_[moved[k]] + c] = keep[k * stride + c];
+    if (!v.empty()) MoveEntries(v.data(), from, to, stride);
   };
   for (auto& dof : q_)
     for (auto& v : dof) move(v, 1);
@@ -1101,8 +1091,6 @@ void DemSystem::Relayout(const std::vector<int>& old) {
   for (auto* v :
        {&r_, &m_, &im_, &iI_, &thick_, &a_, &b_, &beam_k0_, &beam_eog_, &beam_max_overlap_})
     move(*v, 1);
-  std::vector<int> from(moved.size()), to(moved.size());
-  for (size_t k = 0; k < moved.size(); ++k) from[k] = old[moved[k]], to[k] = slot_[moved[k]];
   nl_.Move(from, to);
   std::vector<int> map(slots_, -1);  // old slot -> new slot
   for (int i = 0; i < n_; ++i) map[old[i]] = slot_[i];

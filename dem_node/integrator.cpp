@@ -28,9 +28,23 @@ inline __attribute__((always_inline)) void GearPredictLoop(
     q4[i] = r4 + 5 * r5;
   }
 }
+// The force of disk i with gravity (SPEC §1, paper eq. 1), and its torque with rolling
+// resistance (paper eq. 10) against the rate w (times vs, the rate's scale), capped so that it
+// cannot reverse the spin within one step h.
+inline __attribute__((always_inline)) double WithGravity(double fy, double m, double g) {
+  return fy - m * g;
+}
+inline __attribute__((always_inline)) double WithRolling(double tq, double w, double r, double fns,
+                                                         double iI, double mu_r, double h,
+                                                         double vs) {
+  const double wi = w * vs;
+  const double mr = mu_r * r * fns;
+  const double cap = std::fabs(wi) / (iI * h);
+  return tq - (wi != 0 ? std::copysign(std::min(mr, cap), wi) : 0.0);
+}
 // The extras' arrays as restrict locals (GCC vectorizes the loops then) and the force of disk i
-// in a pass of kind kKind: f, f - m g (as Gravity before the pass), or the torque less the
-// rolling resistance on the rate w = q1 (as RollingResistance before the pass).
+// in a pass of kind kKind: f, WithGravity, or WithRolling on the pass's own rate w = q1 (the
+// functions Gravity and RollingResistance apply, so the same numbers).
 #define GLEB_EXTRAS_LOCALS                 \
   const double* __restrict m = x.m;        \
   const double* __restrict xp = x.x;       \
@@ -45,13 +59,9 @@ inline __attribute__((always_inline)) double Force(
     const double* __restrict f, const double* __restrict im, const double* __restrict q1, int i,
     const double* __restrict m, double g, const double* __restrict r, const double* __restrict fns,
     double mu_r, double h, double vs) {
-  if constexpr (kKind == kYPass) return f[i] - m[i] * g;
-  if constexpr (kKind == kRollPass) {
-    const double wi = q1[i] * vs;
-    const double mr = mu_r * r[i] * fns[i];
-    const double cap = std::fabs(wi) / (im[i] * h);
-    return f[i] - (wi != 0 ? std::copysign(std::min(mr, cap), wi) : 0.0);
-  }
+  if constexpr (kKind == kYPass) return WithGravity(f[i], m[i], g);
+  if constexpr (kKind == kRollPass)
+    return WithRolling(f[i], q1[i], r[i], fns[i], im[i], mu_r, h, vs);
   return f[i];
 }
 
@@ -144,7 +154,7 @@ inline __attribute__((always_inline)) double VerletCorrectLoop(
 inline __attribute__((always_inline)) void GravityLoop(double* __restrict fy,
                                                        const double* __restrict m, double g, int b,
                                                        int e) {
-  for (int i = b; i < e; ++i) fy[i] -= m[i] * g;
+  for (int i = b; i < e; ++i) fy[i] = WithGravity(fy[i], m[i], g);
 }
 inline __attribute__((always_inline)) void RollingLoop(double* __restrict tq,
                                                        const double* __restrict w,
@@ -152,12 +162,7 @@ inline __attribute__((always_inline)) void RollingLoop(double* __restrict tq,
                                                        const double* __restrict fns,
                                                        const double* __restrict iI, double mu_r,
                                                        double h, double vs, int b, int e) {
-  for (int i = b; i < e; ++i) {
-    const double wi = w[i] * vs;
-    const double mr = mu_r * r[i] * fns[i];
-    const double cap = std::fabs(wi) / (iI[i] * h);
-    tq[i] -= wi != 0 ? std::copysign(std::min(mr, cap), wi) : 0.0;
-  }
+  for (int i = b; i < e; ++i) tq[i] = WithRolling(tq[i], w[i], r[i], fns[i], iI[i], mu_r, h, vs);
 }
 
 // Each loop for the generic ISA, AVX2 and AVX-512 (the arithmetic is inlined into each).

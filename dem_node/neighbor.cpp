@@ -116,17 +116,13 @@ void NeighborList::Move(const std::vector<int>& from, const std::vector<int>& to
   }
   for (std::vector<int>* v : {&start_, &tstart_}) {
     std::vector<int>& c = *v;
-    for (int i = n; i > 0; --i) c[i] -= c[i - 1];  // counts at c[i + 1]
-    std::vector<int> cnt(from.size());
-    for (size_t k = 0; k < from.size(); ++k) cnt[k] = c[from[k] + 1], c[from[k] + 1] = 0;
-    for (size_t k = 0; k < from.size(); ++k) c[to[k] + 1] = cnt[k];
+    for (int i = n; i > 0; --i) c[i] -= c[i - 1];  // index i's count at c[i + 1]
+    MoveEntries(c.data() + 1, from, to);
     for (int i = 0; i < n; ++i) c[i + 1] += c[i];
   }
   if (static_cast<int>(x0_.size()) == n) {
-    std::vector<double> x(from.size()), y(from.size());
-    for (size_t k = 0; k < from.size(); ++k) x[k] = x0_[from[k]], y[k] = y0_[from[k]];
-    for (size_t k = 0; k < from.size(); ++k) x0_[from[k]] = y0_[from[k]] = 0;
-    for (size_t k = 0; k < from.size(); ++k) x0_[to[k]] = x[k], y0_[to[k]] = y[k];
+    MoveEntries(x0_.data(), from, to);
+    MoveEntries(y0_.data(), from, to);
   }
 }
 
