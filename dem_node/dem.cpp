@@ -197,12 +197,13 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
   threads_ = std::max(1, d.threads);
   work_ = std::make_unique<Work[]>(threads_);
   gap_ = threads_ > 1 ? kGapSlots : 0;
-  slots_ = n_ + gap_ * threads_;
+  slots_ = n_ + gap_ * threads_ + (gap_ > 0 ? 0 : (8 - n_ % 8) % 8);  // (PaddedEnd)
   part_.assign(threads_ + 1, 0);  // equal blocks until the first Partition
   for (int id = 1; id <= threads_; ++id)
     part_[id] = id == threads_ ? n_ : std::max(part_[id - 1], n_ * id / threads_ / 8 * 8);
   Relayout({});
-  // Per-disk constants in the disks' slots; the gap slots copy disk 0 (never used).
+  // Per-disk constants in the disks' slots; the gap slots copy disk 0 (never used) but for
+  // zero mass and inverse mass (a padded corrector pass leaves them at rest, PaddedEnd).
   for (auto* v : {&r_, &m_, &im_, &iI_, &thick_, &a_, &b_}) v->assign(slots_, 1.0);
   double rmin = std::numeric_limits<double>::infinity();
   for (int k = 0; k < slots_ && n_ > 0; ++k) {
@@ -216,14 +217,15 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
     a_[k] = (1 - s.poisson_ratio * s.poisson_ratio) / s.youngs_modulus;
     b_[k] = (2 - s.poisson_ratio) / (s.youngs_modulus / (2 * (1 + s.poisson_ratio)));
     rmin = std::min(rmin, s.radius);
+    if (disk_[k] < 0) m_[k] = im_[k] = 0;
   }
   skin_ = d.skin > 0 ? d.skin : 0.3 * rmin;
   // Every disk alike (the paper's monodisperse layers): one set of pair constants for all
   // pairs, no per-pair arrays to stream through in the contact loop.
   uniform_ = true;
   for (int k = 1; k < slots_ && uniform_; ++k)
-    uniform_ = r_[k] == r_[0] && m_[k] == m_[0] && thick_[k] == thick_[0] && a_[k] == a_[0] &&
-               b_[k] == b_[0];
+    uniform_ = disk_[k] < 0 || (r_[k] == r_[0] && m_[k] == m_[0] && thick_[k] == thick_[0] &&
+                                a_[k] == a_[0] && b_[k] == b_[0]);
   {
     const double nu = scene.beam.poisson_ratio, E = scene.beam.youngs_modulus;
     const double ab = (1 - nu * nu) / E, bb = (2 - nu) / (E / (2 * (1 + nu)));
@@ -279,8 +281,9 @@ double DemSystem::StableStepEstimate() const {
   const double ab =
       (1 - scene_.beam.poisson_ratio * scene_.beam.poisson_ratio) / scene_.beam.youngs_modulus;
   // Disks of the same kind: check the lightest disk and the stiffest material pairing.
-  int il = 0;
-  for (int i = 1; i < slots_; ++i)
+  if (n_ == 0) return best;
+  int il = slot_[0];
+  for (const int i : slot_)
     if (m_[i] < m_[il]) il = i;
   if (n_ > 1) consider({M_PI * thick_[il] / (2 * a_[il]), r_[il] / 2, m_[il] / 2, 1.0});
   const bool walls = scene_.dem.wall_left || scene_.dem.wall_right || scene_.dem.has_floor ||
@@ -384,6 +387,8 @@ void DemSystem::MaybeRebuild(int known) {
       nl_.rsum_[k] = c.rsum, nl_.xlim_[k] = c.xlim, nl_.k0_[k] = c.pc.k0;
       nl_.rstar_[k] = c.pc.rstar, nl_.mstar_[k] = c.pc.mstar, nl_.eog_[k] = c.pc.e_over_g;
     }
+  for (auto* v : {&nl_.rsum_, &nl_.xlim_, &nl_.k0_, &nl_.rstar_, &nl_.mstar_, &nl_.eog_})
+    for (size_t k = nl_.num_pairs(); k < v->size(); ++k) (*v)[k] = (*v)[nl_.num_pairs() - 1];
   for (auto* v : {&pfx_, &pfy_, &pft_, &pfn_}) v->assign(np, 0.0);
   Partition();
 }
@@ -438,6 +443,7 @@ int DemSystem::PairRange(int kb, int ke) {
   a.fy = pfy_.data();
   a.ft = pft_.data();
   a.fn = pfn_.data();
+  if (ke == nl.num_pairs()) ke = nl.padded_pairs();  // the padding: whole vectors only
   return (uniform_ ? kernel_->range_uniform : kernel_->range)(a, kb, ke);
 }
 
@@ -868,7 +874,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       auto t0 = timed ? Clock::now() : Clock::time_point();
       if (j == 1)  // later: predicted and checked with the previous step's correction
         guard([&] {
-          Predict(SlotBegin(id), SlotEnd(id));
+          Predict(SlotBegin(id), PaddedEnd(SlotBegin(id), SlotEnd(id)));
           me.moved =
               nl_.MaxMoved2(q_[0][0].data(), q_[1][0].data(), slots_, SlotBegin(id), SlotEnd(id));
         });
@@ -901,7 +907,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
       if (!implicit) {
         guard([&] {
           DiskForces(t, b, e, id, beam, false);
-          if (Correct(b, e, j < n, &me.moved)) ReportNonFinite(t, b, e);
+          if (Correct(b, PaddedEnd(b, e), j < n, &me.moved)) ReportNonFinite(t, b, e);
           if (beam) TouchEvents(t, b, e, id);
         });
         if (timed) me.busy_disk += Seconds(Clock::now() - t0);
@@ -911,7 +917,7 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
         if (id == 0) guard([&] { CompliantBeam(t); });
         if (sync()) return;
         guard([&] {
-          if (Correct(b, e, j < n, &me.moved)) ReportNonFinite(t, b, e);
+          if (Correct(b, PaddedEnd(b, e), j < n, &me.moved)) ReportNonFinite(t, b, e);
           TouchEvents(t, b, e, id);
         });
       }
@@ -1115,7 +1121,7 @@ void DemSystem::SetBlocks(const std::vector<int>& part) {
 }
 
 const Doubles& DemSystem::Positions(int d) const {
-  if (gap_ == 0) return q_[d][0];
+  if (slots_ == n_) return q_[d][0];
   if (ext_stale_) {
     for (int c = 0; c < 3; ++c) {
       ext_pos_[c].resize(n_);

@@ -171,6 +171,10 @@ class DemSystem {
   std::vector<int> SlotsFor(const std::vector<int>& part) const;
   int SlotBegin(int t) const { return part_[t] + gap_ * t; }  ///< thread t's first slot
   int SlotEnd(int t) const { return part_[t + 1] + gap_ * t; }
+  /// The end of [b, e) padded with gap slots to a multiple of 8 slots: the corrector's and
+  /// predictor's loops then run whole vectors only (on 159 disks the leftover lanes took a fifth
+  /// of their time). Gap slots are inert: zero state, zero mass and inverse mass.
+  static int PaddedEnd(int b, int e) { return b + (e - b + 7) / 8 * 8; }
   const Doubles& Positions(int d) const;
 
   const Scene& scene_;
@@ -179,12 +183,13 @@ class DemSystem {
   // Storage: disk i's per-disk values sit in slot_[i] = i + gap_ * (its thread block). Each
   // block is followed by gap_ unused slots (4 KB of doubles), so that no 4 KB page holds data
   // of two threads: the corrector's streams scale ×1.85 on two threads instead of ×1.35
-  // (bench/corrector_layout_bench). One thread: no gap, slot = disk. The slots move with the
-  // block edges (Relayout); no number depends on them.
+  // (bench/corrector_layout_bench). One thread: no gap, slot = disk, then up to 7 tail gap
+  // slots (PaddedEnd). The slots move with the block edges (Relayout); no number depends on
+  // them.
   int gap_ = 0, slots_ = 0;
   std::vector<int> slot_, disk_;            ///< disk -> slot; slot -> disk (-1: a gap slot)
   Chars gap_mask_;                          ///< per slot: 1 in a gap
-  mutable std::array<Doubles, 3> ext_pos_;  ///< x(), y(), phi() in disk order (gap_ > 0)
+  mutable std::array<Doubles, 3> ext_pos_;  ///< x(), y(), phi() in disk order (slots_ > n_)
   mutable bool ext_stale_ = true;
   double h_;
   bool gear_;

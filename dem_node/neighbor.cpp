@@ -90,18 +90,26 @@ void NeighborList::Build(const double* x, const double* y, const double* r, int 
   start_.swap(start);
   j_.swap(jj);
   hist_.swap(hist);
+  np_ = static_cast<int>(j_.size());
   i_.resize(j_.size());
   for (int i = 0; i < n; ++i) std::fill(i_.begin() + start_[i], i_.begin() + start_[i + 1], i);
   // Transposed index.
   tstart_.assign(n + 1, 0);
-  for (int j : j_) ++tstart_[j + 1];
+  for (int k = 0; k < np_; ++k) ++tstart_[j_[k] + 1];
   for (int i = 0; i < n; ++i) tstart_[i + 1] += tstart_[i];
-  tpair_.assign(j_.size(), 0);
+  tpair_.assign(np_, 0);
   std::vector<int> fill(tstart_.begin(), tstart_.end() - 1);
   for (int i = 0; i < n; ++i)
     for (int k = start_[i]; k < start_[i + 1]; ++k) tpair_[fill[j_[k]]++] = k;
   x0_.assign(x, x + n);
   y0_.assign(y, y + n);
+  Pad();
+}
+
+void NeighborList::Pad() {
+  const int padded = (np_ + 15) / 16 * 16;
+  i_.resize(padded), j_.resize(padded), hist_.resize(padded);
+  for (int k = np_; k < padded; ++k) i_[k] = i_[np_ - 1], j_[k] = j_[np_ - 1], hist_[k] = 0;
 }
 
 void NeighborList::Move(const std::vector<int>& from, const std::vector<int>& to) {
@@ -124,6 +132,7 @@ void NeighborList::Move(const std::vector<int>& from, const std::vector<int>& to
     MoveEntries(x0_.data(), from, to);
     MoveEntries(y0_.data(), from, to);
   }
+  Pad();
 }
 
 }  // namespace gleb::dem

@@ -32,19 +32,28 @@ class NeighborList {
   const double* x0(int n) const { return static_cast<int>(x0_.size()) == n ? x0_.data() : nullptr; }
   const double* y0(int n) const { return static_cast<int>(y0_.size()) == n ? y0_.data() : nullptr; }
 
-  int num_pairs() const { return static_cast<int>(j_.size()); }
+  int num_pairs() const { return np_; }
+  /// The pair arrays' length: num_pairs() rounded up to a multiple of 16 with copies of the
+  /// last pair, so that a contact loop over them all runs whole vectors only (16 lanes of
+  /// indices on AVX-512; on 159 disks the leftover lanes took 7 % of the loop). The copies
+  /// are in no CSR row: nothing gathers their forces, and their history is their own.
+  int padded_pairs() const { return static_cast<int>(j_.size()); }
   int64_t builds() const { return builds_; }
 
   std::vector<int> start_;  ///< CSR start per particle (size n + 1)
-  std::vector<int> i_;      ///< first particle of each pair (the CSR row, flat)
-  std::vector<int> j_;      ///< second particle of each pair, increasing per i
-  Doubles hist_;            ///< tangential displacement per pair (m)
-  // Pair constants, filled by the owner after Build: r_i + r_j, overlap limit, law constants.
+  // Per pair, padded_pairs() long:
+  std::vector<int> i_;  ///< first particle of each pair (the CSR row, flat)
+  std::vector<int> j_;  ///< second particle of each pair, increasing per i
+  Doubles hist_;        ///< tangential displacement per pair (m)
+  // Pair constants, filled by the owner after Build (the padding too): r_i + r_j, overlap
+  // limit, law constants.
   std::vector<double> rsum_, xlim_, k0_, rstar_, mstar_, eog_;
   std::vector<int> tstart_;  ///< transposed CSR: pairs where a particle is j
   std::vector<int> tpair_;
 
  private:
+  void Pad();  ///< the copies of the last pair (padded_pairs)
+  int np_ = 0;
   std::vector<double> x0_, y0_;
   double skin_ = 0;
   int64_t builds_ = 0;
