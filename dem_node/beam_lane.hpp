@@ -64,15 +64,30 @@ inline __attribute__((always_inline)) LanePoint BatchLane(const LaneGeometry& g,
   const double tau = g.tau;
   const double c0 = cc[k] + tau * v0, c1 = cc[k + 1] + tau * v1, c2 = cc[k + 2] + tau * v2,
                c3 = cc[k + 3] + tau * v3;
-  // Newton from the vertical projection, two iterations written out, with the full search's
-  // stopping test (BeamSurface::ClosestRaw): where the second step still moved s by 1e-8 l
-  // or more the full search decides. On a beam of small slopes (the layers) that never
-  // happens: from the vertical projection the first step already lands within rounding.
+  // Newton from the vertical projection with the full search's stopping test
+  // (BeamSurface::ClosestRaw): where the second step still moves s by 1e-8 l or more, the full
+  // search decides. On a beam of small slopes (the layers) that never happens: from the
+  // vertical projection the first step already lands within rounding. The second step is a
+  // chord step (the first step's 1 / h, no second division), and w at its end is w + w' ds:
+  // the step is below 1e-8 l, so the chord's error (|1 - h1 / h0| times the first step's
+  // error) and the Taylor remainder (w'' ds^2 / 2) are far under the rounding of the position.
   const double s0 = std::clamp(p - xa, 0.0, l);
-  const double s1 = NewtonStep(c0, c1, c2, c3, xa, l, p, q, s0);
-  const double s = NewtonStep(c0, c1, c2, c3, xa, l, p, q, s1);
+  const double w0 = c0 + s0 * (c1 + s0 * (c2 + s0 * c3));
+  const double dw0 = c1 + s0 * (2 * c2 + s0 * 3 * c3);
+  const double ddw0 = 2 * c2 + s0 * 6 * c3;
+  const double h0 = 1 + dw0 * dw0 - (q - w0) * ddw0;
+  const bool convex = h0 > 0;  // otherwise the search stops at s0, as the full search does
+  const double ih = 1.0 / (convex ? h0 : 1.0);
+  const double g0 = -(p - xa - s0) - (q - w0) * dw0;
+  const double t1 = s0 - g0 * ih;
+  const double s1 = convex ? (t1 < 0 ? 0.0 : t1 > l ? l : t1) : s0;
+  const double w1 = c0 + s1 * (c1 + s1 * (c2 + s1 * c3));
+  const double dw1 = c1 + s1 * (2 * c2 + s1 * 3 * c3);
+  const double g1 = -(p - xa - s1) - (q - w1) * dw1;
+  const double t2 = s1 - g1 * ih;
+  const double s = convex ? (t2 < 0 ? 0.0 : t2 > l ? l : t2) : s1;
+  const double w = w1 + dw1 * (s - s1);
   const bool slow = !(std::fabs(s - s1) < 1e-8 * l);
-  const double w = c0 + s * (c1 + s * (c2 + s * c3));
   const double dx = p - (xa + s), dy = q - w, d2 = dx * dx + dy * dy;
   // A neighbour element in reach whose bound beats d2 might hold a closer point, and a reach
   // longer than an element (more than the two neighbours in reach) is unusual: both go to the
