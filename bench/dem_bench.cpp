@@ -4,6 +4,8 @@
 //   build/bench/dem_bench [--steps N] [--settle N] [--integrator gear5|velocity-verlet]
 //                         [--disks 2385|159|N] [--threads 1|2] [--rolling 0|1]  (one case only;
 //                         another N: the 2385-disk scene with N disks)
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -28,6 +30,17 @@ std::string Set(std::string s, const std::string& key_line_prefix, const std::st
   return s.replace(p, e - p, repl);
 }
 
+// CPU time the hypervisor gave to others ("steal" in /proc/stat, all CPUs), in seconds; 0 where
+// the kernel does not report it.
+double StolenSeconds() {
+  std::ifstream f("/proc/stat");
+  std::string cpu;
+  long long v[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  f >> cpu;
+  for (long long& x : v) f >> x;
+  return f && cpu == "cpu" ? static_cast<double>(v[7]) / sysconf(_SC_CLK_TCK) : 0.0;
+}
+
 // One benchmark case: a settled layer, timed in chunks interleaved with the other cases, so
 // that a slow spell of this shared machine hits every case alike. The host slows one core or
 // the other by up to a third for milliseconds at a time; the best of many short chunks is the
@@ -41,7 +54,8 @@ struct Case {
   dem::BeamWindow bw;
   double t = 0;
   int64_t builds0 = 0;
-  std::vector<double> rates;  // particle-steps per second, one per timed chunk
+  std::vector<double> rates;        // particle-steps per second, one per timed chunk
+  double stolen = 0, cpu_time = 0;  // steal and threads x wall time over the chunks (s)
 
   void Setup(const std::string& text, int settle) {
     scene = std::make_unique<Scene>(ParseScene(text, "bench.toml"));
@@ -58,9 +72,12 @@ struct Case {
   }
   void Chunk(int steps) {
     const int per = scene->substeps;
+    const double s0 = StolenSeconds();
     const auto t0 = std::chrono::steady_clock::now();
     for (int k = 0; k < steps / per; ++k, t += scene->window) dem->Window(t, bw);
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stolen += StolenSeconds() - s0;
+    cpu_time += threads * el;
     rates.push_back(static_cast<double>(dem->num_disks()) * (steps / per) * per / el);
   }
   double Best() const { return *std::max_element(rates.begin(), rates.end()); }
@@ -69,6 +86,9 @@ struct Case {
     std::sort(r.begin(), r.end());
     return r[r.size() / 2];
   }
+  // The share of the case's CPU time that the host took (its threads' wall time counts; the
+  // machine-wide steal counter may include the idle CPU's, so this is an upper bound).
+  double StolenPercent() const { return cpu_time > 0 ? 100 * stolen / cpu_time : 0.0; }
   double ContactsPerDisk() const {
     int touching = 0;  // disk-disk contacts
     for (const auto& c : dem->Contacts()) touching += c.b >= 0;
@@ -94,8 +114,8 @@ int main(int argc, char** argv) {
       "DEM throughput, Table-1 layers, %s, dt = 4e-7 s, %d settle steps, then the best (and the "
       "median) of %d runs of %d steps, the cases interleaved\npair loop build: %s\n",
       integ.c_str(), settle, repeat, steps, dem::PairRangeIsa());
-  std::printf("%-6s %-12s %-7s %12s %12s %9s %12s %14s\n", "disks", "rolling", "threads",
-              "best M/s", "median M/s", "vs 1 thr", "contacts/dk", "rebuilds/step");
+  std::printf("%-6s %-12s %-7s %12s %12s %9s %12s %14s %8s\n", "disks", "rolling", "threads",
+              "best M/s", "median M/s", "vs 1 thr", "contacts/dk", "rebuilds/step", "stolen");
   std::vector<Case> cases;
   std::vector<int> sizes = {2385, 159};
   if (only_disks && only_disks != 2385 && only_disks != 159) sizes = {only_disks};
@@ -121,7 +141,7 @@ int main(int argc, char** argv) {
   }
   for (int rep = 0; rep < repeat; ++rep)
     for (Case& c : cases) c.Chunk(steps);
-  double base2385[2] = {0, 0}, best2[2] = {0, 0}, base159 = 0;
+  double base2385[2] = {0, 0}, best2[2] = {0, 0}, base159 = 0, worst_stolen = 0;
   for (const Case& c : cases) {
     const int roll = c.rolling ? 1 : 0;
     if (c.disks == 2385 && c.threads == 1) base2385[roll] = c.Best();
@@ -132,10 +152,12 @@ int main(int argc, char** argv) {
     if (c.disks == 2385 && c.threads == 2 && base2385[roll] > 0)
       ratio = best2[roll] = c.Best() / base2385[roll];
     if (c.disks == 159 && roll == 1) base159 = c.Best();
-    std::printf("%-6d %-12s %-7d %12.2f %12.2f %9.2f %12.2f %14.5f\n", c.disks,
+    std::printf("%-6d %-12s %-7d %12.2f %12.2f %9.2f %12.2f %14.5f %7.1f%%\n", c.disks,
                 roll ? "mu_r = 0.03" : "none", c.threads, c.Best() / 1e6, c.Median() / 1e6, ratio,
                 c.ContactsPerDisk(),
-                static_cast<double>(c.dem->neighbors().builds() - c.builds0) / (steps * repeat));
+                static_cast<double>(c.dem->neighbors().builds() - c.builds0) / (steps * repeat),
+                c.StolenPercent());
+    worst_stolen = std::max(worst_stolen, c.StolenPercent());
   }
   std::printf("\n%-58s %10s %10s\n", "figure (issue 3)", "measured", "target");
   if (base2385[1] > 0)
@@ -152,5 +174,10 @@ int main(int argc, char** argv) {
     std::printf("%-58s %10.3f %10s\n", "cost per particle-step, 159 / 2385 disks (1 thread)",
                 base2385[1] / base159, "<= 1.10");
   std::printf("LAMMPS granular on one core of this machine (issue 3): ~4-5 M particle-steps/s\n");
+  if (worst_stolen >= 2)
+    std::printf(
+        "note: the host took up to %.1f %% of a case's CPU time (stolen column): its figures "
+        "are low; run again on a quieter machine\n",
+        worst_stolen);
   return 0;
 }
