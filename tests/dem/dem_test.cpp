@@ -444,6 +444,52 @@ TEST(DemNeighbors, MoveKeepsThePairsAndTheirHistory) {
   for (int i = 14; i < 20; ++i) EXPECT_EQ(moved.start_[i + 1], moved.start_[i]) << i;
 }
 
+// The pair arrays are padded to a multiple of 16 with copies of the last pair, so the contact
+// loop runs whole vectors; the copies are in no row of the list (nothing gathers them). (After
+// a Move they are those of a fresh build: DemNeighbors.MoveKeepsThePairsAndTheirHistory.)
+TEST(DemNeighbors, PaddingCopiesTheLastPairAndIsInNoRow) {
+  const int n = 40;
+  std::vector<double> x(n), y(n), r(n, 1.0);
+  for (int k = 0; k < n; ++k) x[k] = 1.9 * (k % 8), y[k] = 1.9 * (k / 8);  // 8 x 5, touching
+  NeighborList nl;
+  nl.Build(x.data(), y.data(), r.data(), n, 0.05);
+  const int np = nl.num_pairs(), pp = nl.padded_pairs();
+  ASSERT_EQ(np, 7 * 5 + 8 * 4);
+  EXPECT_EQ(pp, 80);  // 67 rounded up to 16
+  ASSERT_EQ(nl.i_.size(), static_cast<size_t>(pp));
+  ASSERT_EQ(nl.hist_.size(), static_cast<size_t>(pp));
+  EXPECT_EQ(nl.start_[n], np);
+  EXPECT_EQ(nl.tstart_[n], np);
+  EXPECT_EQ(nl.tpair_.size(), static_cast<size_t>(np));
+  for (int k = np; k < pp; ++k) {
+    EXPECT_EQ(nl.i_[k], nl.i_[np - 1]) << k;
+    EXPECT_EQ(nl.j_[k], nl.j_[np - 1]) << k;
+  }
+  std::vector<double> none_x(1, 0.0), none_y(1, 0.0), none_r(1, 1.0);
+  NeighborList empty;
+  empty.Build(none_x.data(), none_y.data(), none_r.data(), 1, 0.05);
+  EXPECT_EQ(empty.num_pairs(), 0);
+  EXPECT_EQ(empty.padded_pairs(), 0);
+}
+
+// The corrector runs over each block padded to a multiple of 8 slots; the padding slots (gap
+// slots) have zero mass and stay at rest. If they fell under gravity, the displacement check,
+// which runs in the same pass, would rebuild the list of this resting layer (it moves far less
+// than skin / 2) within 11 000 steps.
+TEST(DemThreads, PaddingSlotsStayAtRest) {
+  for (int th = 1; th <= 2; ++th) {
+    Sim s(Base("integrator = \"gear5\"\nthreads = " + std::to_string(th) +
+                   "\n[dem.walls]\nleft = true\nright = true\nfloor = 1.25e-4\n" + Layer(159),
+               "tangential = \"mindlin\"\nrolling = \"constant\"", 4e-7));
+    if (th == 2) s.dem->SetBlocks({0, 72, 159});  // 72 and 87 disks: both blocks padded
+    const int64_t b0 = s.dem->neighbors().builds();
+    s.Run(15000);
+    EXPECT_EQ(s.dem->neighbors().builds(), b0) << th << " threads";
+    EXPECT_EQ(s.dem->x().size(), 159u);
+    EXPECT_EQ(s.dem->phi().size(), 159u);
+  }
+}
+
 // The pair loop is built for the generic ISA, AVX2 and AVX-512 (dem_node/pair_kernel.cpp); on a
 // moving layer with every contact term the builds this CPU runs agree bitwise. A CPU without
 // AVX-512 (or AVX2) runs the best it has for those cases, so they compare equal trivially; the
