@@ -8,8 +8,6 @@ bash scripts/build.sh
 (cd build && ctest --output-on-failure -j1)
 echo "== sanitizer build (ASan + UBSan): unit and verification tests"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DGLEB_SANITIZE=ON -DGLEB_BUILD_BENCH=OFF >/dev/null
-cmake --build build-asan -j"$(nproc)" --target scene_test bus_test contact_test fem_beam_test \
-  fem_integrator_test reference_point_mass_test dem_verification_test fem_boundary_test \
-  fem_timoshenko_test fem_integrator_accuracy_test spectrum_test analyze_test inspect_test
+cmake --build build-asan -j"$(nproc)" --target unit_verification_tests
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --output-on-failure -L 'unit|verification')

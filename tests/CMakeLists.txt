@@ -1,4 +1,7 @@
 # gleb_add_test(NAME name SOURCES a.cpp ... LIBS lib ... LABELS unit|integration|verification)
+# Every unit and verification test is also a dependency of `unit_verification_tests`, the
+# target the sanitizer build makes (scripts/test.sh), so a new one runs under ASan + UBSan too.
+add_custom_target(unit_verification_tests)
 function(gleb_add_test)
   cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
@@ -9,6 +12,9 @@ function(gleb_add_test)
   endif()
   gtest_discover_tests(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
                        DISCOVERY_TIMEOUT 30)
+  if("unit" IN_LIST T_LABELS OR "verification" IN_LIST T_LABELS)
+    add_dependencies(unit_verification_tests ${T_NAME})
+  endif()
 endfunction()
 
 file(GLOB _subdirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
