@@ -54,8 +54,8 @@ struct Case {
   dem::BeamWindow bw;
   double t = 0;
   int64_t builds0 = 0;
-  std::vector<double> rates;        // particle-steps per second, one per timed chunk
-  double stolen = 0, cpu_time = 0;  // steal and threads x wall time over the chunks (s)
+  std::vector<double> rates;    // particle-steps per second, one per timed chunk
+  double stolen = 0, wall = 0;  // steal (all CPUs) and wall time over the chunks (s)
 
   void Setup(const std::string& text, int settle) {
     scene = std::make_unique<Scene>(ParseScene(text, "bench.toml"));
@@ -77,7 +77,7 @@ struct Case {
     for (int k = 0; k < steps / per; ++k, t += scene->window) dem->Window(t, bw);
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     stolen += StolenSeconds() - s0;
-    cpu_time += threads * el;
+    wall += el;
     rates.push_back(static_cast<double>(dem->num_disks()) * (steps / per) * per / el);
   }
   double Best() const { return *std::max_element(rates.begin(), rates.end()); }
@@ -86,9 +86,12 @@ struct Case {
     std::sort(r.begin(), r.end());
     return r[r.size() / 2];
   }
-  // The share of the case's CPU time that the host took (its threads' wall time counts; the
-  // machine-wide steal counter may include the idle CPU's, so this is an upper bound).
-  double StolenPercent() const { return cpu_time > 0 ? 100 * stolen / cpu_time : 0.0; }
+  // The share of the machine's CPU time that the host took while the case ran (the steal
+  // counter is machine-wide: on this 2-core machine the case's threads ran on those CPUs).
+  double StolenPercent() const {
+    const double cpus = static_cast<double>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
+    return wall > 0 ? 100 * stolen / (cpus * wall) : 0.0;
+  }
   double ContactsPerDisk() const {
     int touching = 0;  // disk-disk contacts
     for (const auto& c : dem->Contacts()) touching += c.b >= 0;

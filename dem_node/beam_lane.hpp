@@ -71,6 +71,10 @@ inline __attribute__((always_inline)) LanePoint BatchLane(const LaneGeometry& g,
   // chord step (the first step's 1 / h, no second division), and w at its end is w + w' ds:
   // the step is below 1e-8 l, so the chord's error (|1 - h1 / h0| times the first step's
   // error) and the Taylor remainder (w'' ds^2 / 2) are far under the rounding of the position.
+  // The chord step does not test convexity again at s1 (the full search would stop there if
+  // h(s1) <= 0): where h changes sign between s0 and s1, a centre near the centre of curvature,
+  // the closest point is ill-conditioned and the two may differ by the last step, < 1e-8 l.
+  // (Testing h(s1) too, as a fallback to the full search, cost ~1 % of the 159-disk step.)
   const double s0 = std::clamp(p - xa, 0.0, l);
   const double w0 = c0 + s0 * (c1 + s0 * (c2 + s0 * c3));
   const double dw0 = c1 + s0 * (2 * c2 + s0 * 3 * c3);

@@ -293,6 +293,7 @@ double DemSystem::StableStepEstimate() const {
 }
 
 void DemSystem::PlaceInitial(const BeamKinematics& beam0) {
+  ext_stale_ = true;  // x(), y(), phi() show the placed disks
   for (int k = 0; k < n_; ++k) {
     const auto& spec = scene_.dem.disks[k];
     if (!spec.rest_on_beam || beam_.num_nodes() == 0) continue;
@@ -443,7 +444,9 @@ int DemSystem::PairRange(int kb, int ke) {
   a.fy = pfy_.data();
   a.ft = pft_.data();
   a.fn = pfn_.data();
-  if (ke == nl.num_pairs()) ke = nl.padded_pairs();  // the padding: whole vectors only
+  // The padding (whole vectors only) goes with the one non-empty range that ends at the last
+  // pair: with 3+ threads several (empty) blocks may end there too.
+  if (ke == nl.num_pairs() && kb < ke) ke = nl.padded_pairs();
   return (uniform_ ? kernel_->range_uniform : kernel_->range)(a, kb, ke);
 }
 

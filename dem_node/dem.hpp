@@ -197,7 +197,8 @@ class DemSystem {
   ModelConst mc_;
   double skin_;
   bool uniform_ = false;  ///< every disk alike: one set of pair constants
-  // Per disk, in its slot (slot_; the gap slots copy disk 0).
+  // Per disk, in its slot (slot_; the gap slots copy disk 0 but for zero mass and inverse
+  // mass, and a slot a disk leaves is all zero: MoveEntries).
   std::vector<double> r_, m_, im_, iI_, thick_, a_ /* (1-nu^2)/E */, b_ /* (2-nu)/G */;
   // q_[d][k][i]: DOF d (x, y, phi), derivative k: Verlet k = 0 value, 1 rate, 2 acceleration;
   // Gear: scaled derivatives r_k = h^k / k! d^k q / dt^k.

@@ -481,7 +481,7 @@ TEST(DemThreads, PaddingSlotsStayAtRest) {
     Sim s(Base("integrator = \"gear5\"\nthreads = " + std::to_string(th) +
                    "\n[dem.walls]\nleft = true\nright = true\nfloor = 1.25e-4\n" + Layer(159),
                "tangential = \"mindlin\"\nrolling = \"constant\"", 4e-7));
-    if (th == 2) s.dem->SetBlocks({0, 72, 159});  // 72 and 87 disks: both blocks padded
+    if (th == 2) s.dem->SetBlocks({0, 72, 159});  // 87 disks in block 1: 1 padding slot
     const int64_t b0 = s.dem->neighbors().builds();
     s.Run(15000);
     EXPECT_EQ(s.dem->neighbors().builds(), b0) << th << " threads";

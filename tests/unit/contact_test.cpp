@@ -128,7 +128,7 @@ TEST(Hertz2D, DiskBouncingOnRigidBeamReboundsWithRestitution) {
   }
 }
 
-// The DEM step's batched closest-point search (two Newton iterations with the full search's
+// The DEM step's batched closest-point search (a Newton and a chord step with the full search's
 // stopping test, neighbours only when a bound says they may be closer) against the full
 // search, with 4000 centres within reach, including centres over nodes: the same element and
 // the point to 1e-15 m (both are Newton to rounding). On a strongly deflected beam (slopes up
