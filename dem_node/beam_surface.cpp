@@ -106,12 +106,12 @@ namespace {
 double Bounds(const double* __restrict x, const double* __restrict q, const double* __restrict q2,
               double* __restrict wm, double* __restrict wn, int ne) {
   for (int e = 0; e < ne; ++e) {
-    const double l = x[e + 1] - x[e];
+    const double l3 = (x[e + 1] - x[e]) * (1.0 / 3), l = x[e + 1] - x[e];  // (no division)
     const double w0 = q[2 * e], t0 = q[2 * e + 1], w1 = q[2 * e + 2], t1 = q[2 * e + 3];
-    double hi = std::max(std::max(w0, w1), std::max(w0 + l * t0 / 3, w1 - l * t1 / 3));
+    double hi = std::max(std::max(w0, w1), std::max(w0 + l3 * t0, w1 - l3 * t1));
     if (q2) {
       const double v0 = q2[2 * e], s0 = q2[2 * e + 1], v1 = q2[2 * e + 2], s1 = q2[2 * e + 3];
-      hi = std::max(hi, std::max(std::max(v0, v1), std::max(v0 + l * s0 / 3, v1 - l * s1 / 3)));
+      hi = std::max(hi, std::max(std::max(v0, v1), std::max(v0 + l3 * s0, v1 - l3 * s1)));
     }
     wm[e] = hi + 1e-9 * l;
   }
