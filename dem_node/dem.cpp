@@ -226,6 +226,7 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
   for (int k = 1; k < slots_ && uniform_; ++k)
     uniform_ = disk_[k] < 0 || (r_[k] == r_[0] && m_[k] == m_[0] && thick_[k] == thick_[0] &&
                                 a_[k] == a_[0] && b_[k] == b_[0]);
+  if (uniform_ && n_ > 0) uniform_pc_ = PairConstants(0, 0);
   {
     const double nu = scene.beam.poisson_ratio, E = scene.beam.youngs_modulus;
     const double ab = (1 - nu * nu) / E, bb = (2 - nu) / (E / (2 * (1 + nu)));
@@ -435,7 +436,7 @@ int DemSystem::PairRange(int kb, int ke) {
   a.mstar = nl.mstar_.data();
   a.eog = nl.eog_.data();
   if (uniform_ && n_ > 0) {
-    const PairConsts c = PairConstants(0, 0);
+    const PairConsts& c = uniform_pc_;
     a.u_rsum = c.rsum, a.u_xlim = c.xlim, a.u_pc = c.pc, a.u_r = r_[0];
   }
   a.mc = mc_;

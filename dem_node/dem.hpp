@@ -159,6 +159,7 @@ class DemSystem {
     PairConst pc;
   };
   PairConsts PairConstants(int i, int j) const;
+  PairConsts uniform_pc_{};  ///< PairConstants(0, 0), for uniform_ (set once at start)
   /// Blocks of disks and of pairs per thread, balanced by an estimate of their cost.
   void Partition();
   /// Moves the block edges toward equal measured times of the threads (Run, now and then).
