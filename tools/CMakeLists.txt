@@ -14,3 +14,7 @@ add_executable(gleb_fem_replay fem_replay.cpp)
 gleb_target_defaults(gleb_fem_replay)
 target_link_libraries(gleb_fem_replay PRIVATE gleb_coordinator gleb_fem_node gleb_logger
                       CLI11::CLI11)
+add_executable(gleb_dem_fingerprint dem_fingerprint.cpp)
+gleb_target_defaults(gleb_dem_fingerprint)
+target_link_libraries(gleb_dem_fingerprint PRIVATE gleb_dem gleb_common CLI11::CLI11)
+target_compile_definitions(gleb_dem_fingerprint PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
