@@ -1,3 +1,9 @@
 gleb_add_test(NAME dem_verification_test SOURCES dem_test.cpp LIBS gleb_dem LABELS verification
               TIMEOUT 300)
 target_compile_definitions(dem_verification_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# The Table-1 layers under a bent, moving beam give the same hashes on 1, 2 and 3 threads
+# (tools/dem_fingerprint.cpp exits 1 if any thread count disagrees).
+add_test(NAME DemFingerprint.ThreadCountsAgreeOnTheTable1Layers
+         COMMAND gleb_dem_fingerprint --windows 100 --threads 1,2,3)
+set_tests_properties(DemFingerprint.ThreadCountsAgreeOnTheTable1Layers PROPERTIES
+                     LABELS integration TIMEOUT 120)
