@@ -1,5 +1,11 @@
 #include "common/h5.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <stdexcept>
 
 namespace gleb::h5 {
@@ -12,16 +18,48 @@ hid_t CheckId(hid_t id, const std::string& what) {
   if (id < 0) throw std::runtime_error("HDF5: " + what);
   return id;
 }
+// The reason, if another open file description holds a lock that stops this open (shared for
+// a reader, exclusive for a writer); "" if none or the file is absent.
+std::string Locked(const std::string& path, bool create) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return "";
+  std::string why;
+  if (::flock(fd, (create ? LOCK_EX : LOCK_SH) | LOCK_NB) != 0 && errno == EWOULDBLOCK)
+    why = create ? ": it is open in another process (a run, or a reader); close that first"
+                 : ": it is open for writing (a run still writing it? logger_node keeps its output "
+                   "file until the run ends); wait for the run to end, or read a copy";
+  ::close(fd);  // (also releases the test lock)
+  return why;
+}
+// Why HDF5 could not open or create `path` (it says only that it failed): the file's absence
+// or permissions, or a lock held by another writer (HDF5 locks files with flock; logger_node
+// holds its output until the run ends), or not an HDF5 file.
+std::string Why(const std::string& path, bool create) {
+  const int fd = ::open(path.c_str(), create ? O_RDWR : O_RDONLY);
+  if (fd < 0) {
+    if (create && errno == ENOENT) return "";  // (the directory's fault: HDF5 said enough)
+    return std::string(": ") + std::strerror(errno);
+  }
+  ::close(fd);
+  if (std::string why = Locked(path, create); !why.empty()) return why;
+  if (!create && H5Fis_hdf5(path.c_str()) <= 0) return ": not an HDF5 file";
+  return "";
+}
 }  // namespace
 
 File File::Create(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  return File(CheckId(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                      "cannot create " + path));
+  // H5Fcreate truncates before it tries the lock: a file open elsewhere (a reader, or another
+  // run writing it) would be emptied and then refused. Refuse it untouched instead.
+  if (const std::string why = Locked(path, true); !why.empty())
+    throw std::runtime_error("HDF5: cannot create " + path + why);
+  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  return File(CheckId(id, id < 0 ? "cannot create " + path + Why(path, true) : ""));
 }
 File File::Open(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  return File(CheckId(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "cannot open " + path));
+  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  return File(CheckId(id, id < 0 ? "cannot open " + path + Why(path, false) : ""));
 }
 File::~File() { Close(); }
 void File::Flush() { Check(H5Fflush(id_, H5F_SCOPE_GLOBAL), "flush"); }

@@ -3,3 +3,4 @@ gleb_add_test(NAME contact_test SOURCES contact_test.cpp LIBS gleb_dem LABELS ve
 gleb_add_test(NAME bus_test SOURCES bus_test.cpp LIBS gleb_common LABELS unit)
 target_compile_definitions(scene_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_definitions(contact_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gleb_add_test(NAME h5_test SOURCES h5_test.cpp LIBS gleb_common LABELS unit)
