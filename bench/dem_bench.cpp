@@ -24,12 +24,6 @@ using namespace gleb;
 
 namespace {
 
-std::string Set(std::string s, const std::string& key_line_prefix, const std::string& repl) {
-  const size_t p = s.find(key_line_prefix);
-  const size_t e = s.find('\n', p);
-  return s.replace(p, e - p, repl);
-}
-
 // CPU time the hypervisor gave to others ("steal" in /proc/stat, all CPUs), in seconds; 0 where
 // the kernel does not report it.
 double StolenSeconds() {
@@ -60,9 +54,7 @@ struct Case {
   void Setup(const std::string& text, int settle) {
     scene = std::make_unique<Scene>(ParseScene(text, "bench.toml"));
     const Scene& s = *scene;
-    for (int i = 0; i <= s.beam.elements; ++i)
-      geom.x.push_back(s.beam.length * i / s.beam.elements);
-    geom.half_thickness = s.beam.thickness / 2;
+    geom = dem::UniformBeamGeometry(s);
     dem = std::make_unique<dem::DemSystem>(s, geom);
     bw.start.u = Eigen::VectorXd::Zero(2 * geom.num_nodes());
     bw.start.v = bw.start.u;
@@ -127,14 +119,15 @@ int main(int argc, char** argv) {
     // Other sizes (--disks N): the 2385-disk scene with N disks, for scaling studies.
     std::string t =
         ReadTextFile(src + "/scenes/layer_" + std::to_string(n == 159 ? 159 : 2385) + ".toml");
-    if (n != 159 && n != 2385) t = Set(t, "count =", "count = " + std::to_string(n));
-    t = Set(t, "integrator =", "integrator = \"" + integ + "\"");
+    if (n != 159 && n != 2385) t = ReplaceLine(t, "count =", "count = " + std::to_string(n));
+    t = ReplaceLine(t, "integrator =", "integrator = \"" + integ + "\"");
     for (int roll = 1; roll >= 0; --roll) {
       if (only_roll >= 0 && roll != only_roll) continue;
-      std::string tr = Set(t, "rolling =", roll ? "rolling = \"constant\"" : "rolling = \"none\"");
+      std::string tr =
+          ReplaceLine(t, "rolling =", roll ? "rolling = \"constant\"" : "rolling = \"none\"");
       for (int th : {1, 2}) {
         if ((n == 159 && th == 2) || (only_threads && th != only_threads)) continue;
-        std::string tt = Set(tr, "dt =", "dt = 4e-7\nthreads = " + std::to_string(th));
+        std::string tt = ReplaceLine(tr, "dt =", "dt = 4e-7\nthreads = " + std::to_string(th));
         Case c;
         c.disks = n, c.threads = th, c.rolling = roll != 0;
         c.Setup(tt, settle);

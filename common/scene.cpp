@@ -461,6 +461,12 @@ std::string ReadTextFile(const std::string& path, const std::string& what) {
   return ss.str();
 }
 
+std::string ReplaceLine(std::string text, const std::string& key, const std::string& repl) {
+  const size_t p = text.find(key);
+  if (p == std::string::npos) throw SceneError("scene text has no '" + key + "' to replace");
+  return text.replace(p, text.find('\n', p) - p, repl);
+}
+
 Scene LoadScene(const std::string& path) {
   return ParseScene(ReadTextFile(path, "scene file"), path);
 }

@@ -126,6 +126,9 @@ struct Scene {
 Scene LoadScene(const std::string& path);
 /// The whole text of a file; throws SceneError "<path>: cannot open <what>" if it cannot.
 std::string ReadTextFile(const std::string& path, const std::string& what = "file");
+/// `text` with its first occurrence of `key` replaced, up to the end of that line, by `repl`
+/// (scene variants for benchmarks and tools); throws SceneError if `key` is not in it.
+std::string ReplaceLine(std::string text, const std::string& key, const std::string& repl);
 /// Parses scene text (path is used in messages); throws SceneError.
 Scene ParseScene(const std::string& text, const std::string& path);
 /// Disks of a generated layer (deterministic; seeded for random packings).

@@ -177,6 +177,13 @@ const std::vector<ModelEntry>& RollingModels() {
 
 DemSystem::~DemSystem() = default;
 
+BeamGeometry UniformBeamGeometry(const Scene& s) {
+  BeamGeometry g;
+  for (int i = 0; i <= s.beam.elements; ++i) g.x.push_back(s.beam.length * i / s.beam.elements);
+  g.half_thickness = s.beam.thickness / 2;
+  return g;
+}
+
 DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
     : scene_(scene),
       beam_(std::move(beam)),

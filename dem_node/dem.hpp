@@ -60,6 +60,10 @@ struct BeamWindow {
   BeamKinematics free_end;
 };
 
+/// The beam of scene `s` on a uniform mesh of s.beam.elements elements, as fem_node lays it out,
+/// without compliance: for stepping a scene's DEM alone (benchmarks, tools).
+BeamGeometry UniformBeamGeometry(const Scene& s);
+
 class DemSystem {
  public:
   /// `beam` may have no nodes: a DEM-only system (walls and floor only).

@@ -34,12 +34,6 @@ struct Fnv {
   void I(int v) { Bytes(&v, sizeof v); }
 };
 
-std::string Set(std::string s, const std::string& key_line_prefix, const std::string& repl) {
-  const size_t p = s.find(key_line_prefix);
-  const size_t e = s.find('\n', p);
-  return s.replace(p, e - p, repl);
-}
-
 // Dump record tags.
 enum : int { kState = 1, kLoad = 2, kReact = 3, kEvents = 4, kMisc = 5, kImpulse = 6 };
 
@@ -63,13 +57,11 @@ std::vector<double> R7(const dem::Reactions& r) {
 std::string RunCase(const std::string& src, const std::string& dumpdir, int disks, int threads,
                     bool compliant, int windows) {
   std::string text = ReadTextFile(src + "/scenes/layer_" + std::to_string(disks) + ".toml");
-  text = Set(text, "dt =", "dt = 4e-7\nthreads = " + std::to_string(threads));
+  text = ReplaceLine(text, "dt =", "dt = 4e-7\nthreads = " + std::to_string(threads));
   const std::string tag = "layer_" + std::to_string(disks) +
                           (compliant ? "_compliant" : "_explicit") + "_t" + std::to_string(threads);
   Scene s = ParseScene(text, "check.toml");
-  dem::BeamGeometry geom;
-  for (int i = 0; i <= s.beam.elements; ++i) geom.x.push_back(s.beam.length * i / s.beam.elements);
-  geom.half_thickness = s.beam.thickness / 2;
+  const dem::BeamGeometry geom = dem::UniformBeamGeometry(s);
   const int nn = geom.num_nodes();
   const double L = s.beam.length;
   Dump dump;
@@ -78,7 +70,7 @@ std::string RunCase(const std::string& src, const std::string& dumpdir, int disk
   double sumy = 0, last_load = 0;
   size_t nev = 0;
   int done = 0;
-  std::string err;
+  std::string err, result;
   try {
     dem::DemSystem dem(s, geom);
     dem::BeamWindow bw;
@@ -153,9 +145,7 @@ std::string RunCase(const std::string& src, const std::string& dumpdir, int disk
     char both[40];
     std::snprintf(both, sizeof both, "%016llx %016llx", static_cast<unsigned long long>(h.h),
                   static_cast<unsigned long long>(hc.h));
-    if (dump.f) std::fclose(dump.f);
-    std::fflush(stdout);
-    return both;
+    result = both;
   } catch (const std::exception& e) {
     err = e.what();
     std::printf("%-28s EXCEPTION after %d windows: %s (partial hash %016llx)\n", tag.c_str(), done,
@@ -163,7 +153,7 @@ std::string RunCase(const std::string& src, const std::string& dumpdir, int disk
   }
   if (dump.f) std::fclose(dump.f);
   std::fflush(stdout);
-  return "";
+  return result;
 }
 
 }  // namespace

@@ -19,22 +19,21 @@ using gleb::h5::File;
 
 namespace {
 
-std::string OpenError(const std::string& path) {
+// The message of the error that f throws ("" if none).
+template <class F>
+std::string ErrorOf(F&& f) {
   try {
-    File::Open(path);
+    f();
   } catch (const std::runtime_error& e) {
     return e.what();
   }
   return "";
 }
-
+std::string OpenError(const std::string& path) {
+  return ErrorOf([&] { File::Open(path); });
+}
 std::string CreateError(const std::string& path) {
-  try {
-    File::Create(path);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
+  return ErrorOf([&] { File::Create(path); });
 }
 
 class H5Errors : public ::testing::Test {
