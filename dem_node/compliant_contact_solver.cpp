@@ -1,6 +1,7 @@
 #include "dem_node/compliant_contact_solver.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -38,12 +39,28 @@ bool GaussSeidel(const Eigen::MatrixXd& gm, const Force& force, Eigen::VectorXd*
       // function of `rest` alone (a secant-accelerated search ends where its path led, and
       // the sweeps can then cycle at the 1e-8 level).
       double lo = 0, hi = force(a, rest), x;
-      if (r(lo) >= 0) {
+      double rlo = r(lo), rhi;
+      if (rlo >= 0) {
         x = 0;
-      } else if (r(hi) > 0) {
+      } else if ((rhi = r(hi)) > 0) {
+        // Illinois false position from the same bracket: as bisection, a function of `rest`
+        // alone, in a few evaluations where the law is smooth (bisection's 50 at a jump).
+        int side = 0;
         for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
-          const double mid = 0.5 * (lo + hi);
-          (r(mid) > 0 ? hi : lo) = mid;
+          double mid = lo - rlo * (hi - lo) / (rhi - rlo);
+          if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
+          const double rm = r(mid);
+          if (rm > 0) {
+            hi = mid, rhi = rm;
+            if (side == 1) rlo *= 0.5;
+            side = 1;
+          } else if (rm < 0) {
+            lo = mid, rlo = rm;
+            if (side == -1) rhi *= 0.5;
+            side = -1;
+          } else {
+            lo = hi = mid;
+          }
         }
         x = 0.5 * (lo + hi);
       } else {
@@ -70,7 +87,8 @@ bool GaussSeidel(const Eigen::MatrixXd& gm, const Force& force, Eigen::VectorXd*
 CompliantSolution CompliantContactSolver::Solve(const std::vector<CompliantContact>& cs,
                                                 const Eigen::MatrixXd& G, double velocity_factor,
                                                 NormalLawFn law, const ModelConst& mc, double t,
-                                                double displacement_scale) {
+                                                double displacement_scale,
+                                                const Eigen::VectorXd* warm) {
   const int m = static_cast<int>(cs.size());
   CompliantSolution out;
   out.dxi.assign(m, 0.0);
@@ -133,7 +151,8 @@ CompliantSolution CompliantContactSolver::Solve(const std::vector<CompliantConta
     }
   } else {
     bool ok = false;
-    for (int it = 0; it < 100 && !ok; ++it) {
+    if (warm && warm->size() == m) F = *warm;
+    for (int it = 0; it < 100 && !ok && !warm; ++it) {
       eval(F, &res, &J);
       const Eigen::VectorXd dF = J.partialPivLu().solve(res);
       F = (F - dF).cwiseMax(0.0);
@@ -158,6 +177,258 @@ CompliantSolution CompliantContactSolver::Solve(const std::vector<CompliantConta
     out.normal[a].fn = F[a];  // the solved force (equal to the law at the solved overlap)
   }
   return out;
+}
+
+BandedCompliantSolver::~BandedCompliantSolver() = default;
+
+BandedCompliantSolver::BandedCompliantSolver(const Eigen::MatrixXd& G) {
+  const int n = static_cast<int>(G.rows());
+  if (n == 0 || G.cols() != n || !G.allFinite()) return;
+  const double gmax = G.cwiseAbs().maxCoeff();
+  if (!(gmax > 0) || (G - G.transpose()).cwiseAbs().maxCoeff() > 1e-12 * gmax) return;
+  free_.assign(n, -1);
+  std::vector<int> dofs;
+  for (int i = 0; i < n; ++i)
+    if (G(i, i) > 0) free_[i] = static_cast<int>(dofs.size()), dofs.push_back(i);
+  nf_ = static_cast<int>(dofs.size());
+  Eigen::MatrixXd Gf(nf_, nf_);
+  for (int i = 0; i < nf_; ++i)
+    for (int j = 0; j < nf_; ++j) Gf(i, j) = G(dofs[i], dofs[j]);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(Gf);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return;
+  const Eigen::MatrixXd A = ldlt.solve(Eigen::MatrixXd::Identity(nf_, nf_));
+  if (!A.allFinite() || (A.diagonal().array() <= 0).any()) return;
+  for (int j = 0; j < nf_; ++j)
+    for (int i = j + 1; i < nf_; ++i)
+      if (std::fabs(A(i, j)) > 1e-10 * std::sqrt(A(i, i) * A(j, j))) band_ = std::max(band_, i - j);
+  if (band_ > 8) return;
+  // The lower band, column by column; A + B^T S B keeps this pattern (a contact's 4 DOFs are
+  // within 3 of each other, so the band is at least 3).
+  band_ = std::max(band_, 3);
+  std::vector<Eigen::Triplet<double>> tr;
+  col_.assign(nf_ + 1, 0);
+  for (int j = 0; j < nf_; ++j) {
+    col_[j] = static_cast<int>(a_.size());
+    for (int i = j; i <= std::min(j + band_, nf_ - 1); ++i) {
+      const double v = 0.5 * (A(i, j) + A(j, i));
+      a_.push_back(v);
+      tr.emplace_back(i, j, v);
+    }
+  }
+  col_[nf_] = static_cast<int>(a_.size());
+  for (const double v : a_) amax_ = std::max(amax_, std::fabs(v));
+  H_.resize(nf_, nf_);
+  H_.setFromTriplets(tr.begin(), tr.end());
+  H_.makeCompressed();
+  if (H_.nonZeros() != static_cast<Eigen::Index>(a_.size())) return;  // (an exact zero dropped)
+  llt_ =
+      std::make_unique<Eigen::SimplicialLLT<Sparse, Eigen::Lower, Eigen::NaturalOrdering<int>>>();
+  llt_->analyzePattern(H_);
+  ok_ = true;
+}
+
+void BandedCompliantSolver::MulA(const Eigen::VectorXd& x, Eigen::VectorXd* y) const {
+  y->setZero(nf_);
+  for (int j = 0; j < nf_; ++j) {
+    const double* a = a_.data() + col_[j];
+    (*y)[j] += a[0] * x[j];
+    for (int k = 1; k < col_[j + 1] - col_[j]; ++k) {
+      (*y)[j + k] += a[k] * x[j];
+      (*y)[j] += a[k] * x[j + k];
+    }
+  }
+}
+
+bool BandedCompliantSolver::Solve(const std::vector<CompliantContact>& cs, double cv,
+                                  NormalLawFn law, const ModelConst& mc, double su,
+                                  CompliantSolution* out, Eigen::VectorXd* warm) {
+  if (!ok_ || mc.attraction) return false;
+  const int m = static_cast<int>(cs.size());
+  // Contact a's row of B: b[a][q] = n_y N_q on free DOF idx[a][q] (-1: a clamped DOF).
+  std::vector<std::array<int, 4>> idx(m);
+  std::vector<std::array<double, 4>> b(m);
+  for (int a = 0; a < m; ++a)
+    for (int q = 0; q < 4; ++q) {
+      const int d = 2 * cs[a].sp->element + q;
+      idx[a][q] = d < static_cast<int>(free_.size()) ? free_[d] : -1;
+      b[a][q] = cs[a].sp->ny * cs[a].sp->N[q];
+    }
+  auto rowdot = [&](int a, const Eigen::VectorXd& v) {
+    double s = 0;
+    for (int q = 0; q < 4; ++q)
+      if (idx[a][q] >= 0) s += b[a][q] * v[idx[a][q]];
+    return s;
+  };
+  // psi_a(g): the law at the overlap and rate that the beam's answer g leaves; slope -dpsi/dg.
+  auto psi = [&](int a, double g, double* slope) {
+    const double xi = cs[a].xi - su * g;
+    if (!(xi > 0)) {
+      if (slope) *slope = 0;
+      return 0.0;
+    }
+    const NormalOut o = law(cs[a].pc, mc, xi, cs[a].xi_dot - cv * g);
+    if (slope) *slope = o.fn > 0 ? su * o.kn + cv * o.cn : 0.0;
+    return o.fn;
+  };
+  // A contact whose law jumps at zero overlap (psi(g0-) = J > 0, psi(g0+) = 0, g0 = xi / su)
+  // may rest at the jump: xi = 0 with a force in [0, J] (the potential has a kink there and
+  // Newton stalls against it). Such a contact is pinned: the constraint g = g0 with its force
+  // lambda as the multiplier, found with the rest; unpinned when lambda leaves [0, J].
+  std::vector<char> pinned(m, 0);
+  std::vector<int> pins;
+  Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m);
+  auto g0 = [&](int a) { return cs[a].xi / su; };
+  auto jump = [&](int a) {  // the law just before zero overlap
+    return law(cs[a].pc, mc, 1e-300 + 1e-16 * cs[a].xi, cs[a].xi_dot - cv * g0(a)).fn;
+  };
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(nf_), Ay(nf_), R(nf_), R0(nf_), d(nf_), Ad(nf_);
+  Eigen::VectorXd F(m), Fold(m), g(m), gd(m), slope(m);
+  double* hv = H_.valuePtr();
+  for (int a = 0; a < m; ++a) g[a] = 0, F[a] = psi(a, 0.0, &slope[a]);
+  // Not settled: the last iterate's forces start the dense solve's Gauss–Seidel.
+  auto fail = [&] {
+    if (warm) *warm = F;
+    return false;
+  };
+  auto addB = [&](int a, double f, Eigen::VectorXd* v) {
+    for (int p = 0; p < 4; ++p)
+      if (idx[a][p] >= 0) (*v)[idx[a][p]] += b[a][p] * f;
+  };
+  bool done = false;
+  for (int it = 0; it < 30 && !done; ++it) {
+    // R0 = A y - B^T F over the free contacts, R = R0 - B^T lambda over the pinned;
+    // H = A + B^T S B over the free contacts.
+    MulA(y, &Ay);
+    R0 = Ay;
+    std::copy(a_.begin(), a_.end(), hv);
+    for (int a = 0; a < m; ++a) {
+      if (pinned[a]) continue;
+      addB(a, -F[a], &R0);
+      if (slope[a] == 0) continue;
+      for (int p = 0; p < 4; ++p) {
+        const int i = idx[a][p];
+        if (i < 0) continue;
+        for (int q = 0; q < 4; ++q) {
+          const int j = idx[a][q];
+          if (j < 0 || j > i) continue;  // the lower triangle: (i, j), i >= j
+          hv[col_[j] + (i - j)] += slope[a] * b[a][p] * b[a][q];
+        }
+      }
+    }
+    R = R0;
+    for (const int a : pins) addB(a, -lambda[a], &R);
+    // Converged: the beam's equilibrium A y = B^T F holds to roundoff of the loads, and the
+    // pinned contacts sit at zero overlap with a force within their jump.
+    {
+      // the size of the terms: the loads, and A y's products (its roundoff)
+      const double scale =
+          std::max(F.lpNorm<Eigen::Infinity>(), amax_ * y.lpNorm<Eigen::Infinity>());
+      bool pins_ok = true;
+      for (const int a : pins)
+        pins_ok = pins_ok && std::fabs(g[a] - g0(a)) <= 1e-13 * std::fabs(g0(a)) &&
+                  lambda[a] >= 0 && lambda[a] <= jump(a);
+      if (pins_ok && R.lpNorm<Eigen::Infinity>() <= 1e-13 * scale) {
+        done = true;
+        break;
+      }
+    }
+    llt_->factorize(H_);
+    if (llt_->info() != Eigen::Success) return fail();
+    d = -llt_->solve(R0);
+    if (!pins.empty()) {
+      // d = d0 + Z lambda with Z = H^-1 Bk^T, and Bk (y + d) = g0 for the pinned rows.
+      const int k = static_cast<int>(pins.size());
+      Eigen::MatrixXd Z(nf_, k), C(k, k);
+      Eigen::VectorXd rhs(k), col(nf_);
+      for (int c = 0; c < k; ++c) {
+        col.setZero();
+        addB(pins[c], 1.0, &col);
+        Z.col(c) = llt_->solve(col);
+      }
+      for (int r = 0; r < k; ++r) {
+        rhs[r] = g0(pins[r]) - rowdot(pins[r], y) - rowdot(pins[r], d);
+        for (int c = 0; c < k; ++c) C(r, c) = rowdot(pins[r], Z.col(c));
+      }
+      const Eigen::VectorXd lam = C.ldlt().solve(rhs);
+      d += Z * lam;
+      for (int c = 0; c < k; ++c) lambda[pins[c]] = lam[c];
+    }
+    // phi(alpha) = d^T R(y + alpha d), non-decreasing along the step; phi(0) < 0.
+    MulA(d, &Ad);
+    const double dAy = d.dot(Ay), dAd = d.dot(Ad);
+    for (int a = 0; a < m; ++a) gd[a] = rowdot(a, d);
+    auto phi = [&](double al) {
+      double s = dAy + al * dAd;
+      for (int a = 0; a < m; ++a)
+        if (gd[a] != 0) s -= gd[a] * (pinned[a] ? lambda[a] : psi(a, g[a] + al * gd[a], nullptr));
+      return s;
+    };
+    const double p0 = phi(0.0);
+    double alpha = 1;
+    if (!(p0 < 0)) {
+      if (p0 != 0 || d.lpNorm<Eigen::Infinity>() != 0) return fail();
+    } else if (const double p1 = phi(1.0); p1 > 0.1 * -p0) {
+      // The last point where the potential still falls: Illinois false position on [0, 1].
+      double lo = 0, hi = 1, plo = p0, phi_hi = p1;
+      int side = 0;
+      alpha = 0;
+      for (int k = 0; k < 60; ++k) {
+        const double x = lo - plo * (hi - lo) / (phi_hi - plo);
+        const double px = phi(x);
+        if (px <= 0) {
+          lo = x, plo = px, alpha = x;
+          if (side == -1) phi_hi *= 0.5;
+          side = -1;
+          if (px >= 0.1 * p0) break;  // within a tenth of the start's slope
+        } else {
+          hi = x, phi_hi = px;
+          if (side == 1) plo *= 0.5;
+          side = 1;
+        }
+        if (hi - lo <= 1e-9) {
+          // Stalled against a jump between lo and hi: pin the contacts that cross zero
+          // overlap there and whose law jumps.
+          for (int a = 0; a < m; ++a) {
+            if (pinned[a] || gd[a] == 0) continue;
+            const double xl = cs[a].xi - su * (g[a] + lo * gd[a]);
+            const double xh = cs[a].xi - su * (g[a] + hi * gd[a]);
+            if ((xl > 0) != (xh > 0) && jump(a) > 0) {
+              pinned[a] = 1, pins.push_back(a);
+              lambda[a] = 0.5 * jump(a);
+            }
+          }
+          break;
+        }
+      }
+      if (!(alpha > 0) && pins.empty()) return fail();
+    }
+    y += alpha * d;
+    Fold = F;
+    // Unpin where the multiplier left [0, J]: the contact opens (< 0) or closes (> J).
+    for (size_t c = 0; c < pins.size();) {
+      const int a = pins[c];
+      if (lambda[a] < 0 || lambda[a] > jump(a)) {
+        pinned[a] = 0;
+        pins.erase(pins.begin() + static_cast<long>(c));
+      } else {
+        ++c;
+      }
+    }
+    for (int a = 0; a < m; ++a) {
+      g[a] = rowdot(a, y);
+      F[a] = pinned[a] ? lambda[a] : psi(a, g[a], &slope[a]);
+    }
+  }
+  if (!done) return fail();
+  out->dxi.assign(m, 0.0);
+  out->normal.assign(m, NormalOut{0, 0, 0, 0});
+  for (int a = 0; a < m; ++a) {
+    const double xi = pinned[a] ? 0.0 : cs[a].xi - su * g[a];
+    out->dxi[a] = pinned[a] ? cs[a].xi : su * g[a];
+    if (xi > 0) out->normal[a] = law(cs[a].pc, mc, xi, cs[a].xi_dot - cv * g[a]);
+    out->normal[a].fn = F[a];
+  }
+  return true;
 }
 
 }  // namespace gleb::dem

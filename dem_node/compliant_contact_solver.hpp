@@ -5,6 +5,8 @@
 /// rate xi_dot_free_c - cv sum_d g_cd F_d (cv the FEM step's velocity factor), and the normal
 /// forces satisfy F_c = Fn(xi_c(F), xi_dot_c(F)) for every contact.
 #include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
+#include <memory>
 #include <vector>
 
 #include "dem_node/beam_surface.hpp"
@@ -41,9 +43,52 @@ class CompliantContactSolver {
   /// overlap) nonlinear Gauss–Seidel with bracketed scalar solves (coordinate descent on a
   /// convex function, to a sweep that changes no force by 1e-13 of the largest); else
   /// std::runtime_error naming the time t and the number of contacts.
+  /// `warm`: forces to start from (several contacts only); Newton is skipped and Gauss–Seidel
+  /// starts there (BandedCompliantSolver's last iterate where it did not settle).
   static CompliantSolution Solve(const std::vector<CompliantContact>& contacts,
                                  const Eigen::MatrixXd& G, double velocity_factor, NormalLawFn law,
-                                 const ModelConst& mc, double t, double displacement_scale = 1.0);
+                                 const ModelConst& mc, double t, double displacement_scale = 1.0,
+                                 const Eigen::VectorXd* warm = nullptr);
+};
+
+/// The same solve for many contacts in the beam's displacements y instead of the forces: the
+/// beam answer y = G B^T F (B the contacts' rows n_y N over the element DOFs) satisfies
+/// A y = B^T psi(B y) with A = G^-1 on the free DOFs, the gradient of the convex
+/// y^T A y / 2 - sum_a int psi_a. Newton's matrix A + B^T S B (S the laws' slopes) is banded
+/// like the FEM's own matrices (a contact couples the 4 DOFs of one element), so an iteration
+/// costs O(N b^2) for N DOFs of bandwidth b, against O(m^3) for the dense m x m system of
+/// CompliantContactSolver::Solve: 3 against 170 thousand flops for the 80 disks on the beam
+/// of the 159-disk layer. A line search on the directional derivative (non-decreasing along
+/// the step, the potential being convex) keeps it from cycling where contacts open and close.
+class BandedCompliantSolver {
+ public:
+  /// From the compliance over the full DOFs. ok() is false (use CompliantContactSolver) when G
+  /// is not symmetric positive definite on the DOFs it moves or its inverse is not banded
+  /// (bandwidth > 8, entries beyond the band above 1e-10 of the diagonal), e.g. a modal beam.
+  explicit BandedCompliantSolver(const Eigen::MatrixXd& G);
+  ~BandedCompliantSolver();
+  bool ok() const { return ok_; }
+  int bandwidth() const { return band_; }
+  /// As CompliantContactSolver::Solve for laws that clamp the force at zero (no attraction),
+  /// to |dF| <= 1e-12 |F|_inf; false when 100 Newton iterations do not settle (the caller then
+  /// uses the dense solve, whose Gauss–Seidel handles a law that jumps at zero overlap: the
+  /// 2D Hertz dashpot of a contact closing fast, where Newton stalls), with the last iterate's
+  /// forces in `warm` when given.
+  bool Solve(const std::vector<CompliantContact>& contacts, double velocity_factor, NormalLawFn law,
+             const ModelConst& mc, double displacement_scale, CompliantSolution* out,
+             Eigen::VectorXd* warm = nullptr);
+
+ private:
+  using Sparse = Eigen::SparseMatrix<double>;
+  bool ok_ = false;
+  int band_ = 0, nf_ = 0;
+  std::vector<int> free_;  ///< full DOF -> free DOF index, -1 where G moves nothing
+  std::vector<double> a_;  ///< A's lower band in the sparse matrix's value order
+  double amax_ = 0;        ///< its largest entry
+  std::vector<int> col_;   ///< start of each column's values
+  Sparse H_;               ///< A + B^T S B, lower band
+  std::unique_ptr<Eigen::SimplicialLLT<Sparse, Eigen::Lower, Eigen::NaturalOrdering<int>>> llt_;
+  void MulA(const Eigen::VectorXd& x, Eigen::VectorXd* y) const;
 };
 
 }  // namespace gleb::dem

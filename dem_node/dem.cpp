@@ -595,6 +595,13 @@ void DemSystem::BeamBlock(double t, int b, int e, int id, bool implicit) {
     }
 }
 
+void DemSystem::SetCompliance(Eigen::MatrixXd G, double velocity_factor) {
+  beam_.compliance = std::move(G);
+  beam_.velocity_factor = velocity_factor;
+  banded_ = std::make_unique<BandedCompliantSolver>(beam_.compliance);
+  if (!banded_->ok()) banded_.reset();
+}
+
 void DemSystem::CompliantBeam(double t) {
   // Every block's candidates in disk order, with their surface points against the FEM's free
   // prediction; per contact also its slot and the slot in the candidate lists, and the slip.
@@ -632,11 +639,14 @@ void DemSystem::CompliantBeam(double t) {
     }
   }
   if (cs.empty()) return;
-  const CompliantSolution sol =
-      mr_on_ ? CompliantContactSolver::Solve(cs, beam_.compliance, mr_sv_, kernel_->normal, mc_, t,
-                                             mr_su_)
-             : CompliantContactSolver::Solve(cs, beam_.compliance, beam_.velocity_factor,
-                                             kernel_->normal, mc_, t);
+  // One contact: the scalar solve (as ever). Several: Newton in the beam's banded stiffness,
+  // else (not banded, or it did not settle) the dense solve with its Gauss–Seidel fallback.
+  const double cv = mr_on_ ? mr_sv_ : beam_.velocity_factor, su = mr_on_ ? mr_su_ : 1.0;
+  CompliantSolution sol;
+  Eigen::VectorXd warm;
+  if (cs.size() < 2 || !banded_ || !banded_->Solve(cs, cv, kernel_->normal, mc_, su, &sol, &warm))
+    sol = CompliantContactSolver::Solve(cs, beam_.compliance, cv, kernel_->normal, mc_, t, su,
+                                        warm.size() ? &warm : nullptr);
   for (size_t a = 0; a < cs.size(); ++a) {
     const CompliantContact& k = cs[a];
     const NormalOut& no = sol.normal[a];

@@ -13,6 +13,7 @@
 #include "dem_node/aligned.hpp"
 #include "dem_node/beam_surface.hpp"
 #include "dem_node/block_scheduler.hpp"
+#include "dem_node/compliant_contact_solver.hpp"
 #include "dem_node/contact.hpp"
 #include "dem_node/contact_models.hpp"
 #include "dem_node/neighbor.hpp"
@@ -122,10 +123,7 @@ class DemSystem {
   std::vector<ContactEvent> TakeEvents();
   /// Every open contact with the forces of the last DEM step, in a fixed order.
   std::vector<ContactRecord> Contacts() const;
-  void SetCompliance(Eigen::MatrixXd G, double velocity_factor) {
-    beam_.compliance = std::move(G);
-    beam_.velocity_factor = velocity_factor;
-  }
+  void SetCompliance(Eigen::MatrixXd G, double velocity_factor);
   bool has_compliance() const { return beam_.compliance.size() > 0; }
 
   /// The force loop of one model combination (defined in dem.cpp).
@@ -266,6 +264,9 @@ class DemSystem {
   Eigen::VectorXd mr_load_;
   BeamKinematics mr_beam_;
   double mr_su_ = 1.0, mr_sv_ = 0.0;
+  /// The many-contact solve in the beam's banded stiffness (null without a compliance, or
+  /// where it is not banded: then the dense CompliantContactSolver).
+  std::unique_ptr<BandedCompliantSolver> banded_;
   bool mr_on_ = false;
   /// Prepares substep j of n of a multi-rate compliant window (thread 0, phase B).
   void PrepareMultirate(const BeamWindow& bw, int j, int n);

@@ -146,5 +146,111 @@ TEST(CompliantContactSolver, NoContactsGiveAnEmptySolution) {
   EXPECT_TRUE(s.dxi.empty());
 }
 
+/// The step compliance of a clamped-clamped Hermite beam (the layer scenes' beam, `ne`
+/// elements) under the average-acceleration Newmark step dt: G = (M / (beta dt^2) + K)^-1 on
+/// the free DOFs, zero on the clamped ones (as the FEM node sends it).
+Eigen::MatrixXd BeamCompliance(int ne, double dt) {
+  const double L = 0.1, l = L / ne, E = 103e9, b = 2.5e-4, h = 2.5e-4, I = b * h * h * h / 12;
+  const double rhoA = 8575 * b * h;
+  const int n = 2 * (ne + 1);
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n), M = K;
+  const double k[4][4] = {{12, 6 * l, -12, 6 * l},
+                          {6 * l, 4 * l * l, -6 * l, 2 * l * l},
+                          {-12, -6 * l, 12, -6 * l},
+                          {6 * l, 2 * l * l, -6 * l, 4 * l * l}};
+  const double mm[4][4] = {{156, 22 * l, 54, -13 * l},
+                           {22 * l, 4 * l * l, 13 * l, -3 * l * l},
+                           {54, 13 * l, 156, -22 * l},
+                           {-13 * l, -3 * l * l, -22 * l, 4 * l * l}};
+  for (int e = 0; e < ne; ++e)
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) {
+        K(2 * e + i, 2 * e + j) += E * I / (l * l * l) * k[i][j];
+        M(2 * e + i, 2 * e + j) += rhoA * l / 420 * mm[i][j];
+      }
+  Eigen::MatrixXd Ke = M / (0.25 * dt * dt) + K;
+  const int fixed[4] = {0, 1, n - 2, n - 1};
+  for (const int d : fixed) Ke.row(d).setZero(), Ke.col(d).setZero(), Ke(d, d) = 1;
+  Eigen::MatrixXd G = Ke.inverse();
+  for (const int d : fixed) G(d, d) = 0;
+  return G;
+}
+
+TEST(BandedCompliantSolver, RecognisesTheBandedStepAndRefusesDenseOrSingularOnes) {
+  const BandedCompliantSolver beam(BeamCompliance(50, 2e-5));
+  EXPECT_TRUE(beam.ok());
+  EXPECT_EQ(beam.bandwidth(), 3);  // the Hermite element couples DOFs 3 apart
+  Eigen::MatrixXd dense = Eigen::MatrixXd::Constant(20, 20, 0.5);  // SPD, inverse not banded
+  dense.diagonal().setConstant(1.0);
+  EXPECT_FALSE(BandedCompliantSolver(dense).ok());
+  const Eigen::VectorXd phi = Eigen::VectorXd::LinSpaced(8, 1, 2);  // one mode: rank 1
+  EXPECT_FALSE(BandedCompliantSolver(phi * phi.transpose()).ok());
+}
+
+/// Contacts on every other element of the 50-element beam: disks of the Table-1 layer, free
+/// overlaps and approach rates spread so that some contacts close fast (the 2D Hertz dashpot
+/// jumps at zero overlap), some open under the others' load and some carry weight.
+struct LayerOnBeam {
+  std::vector<SurfacePoint> p;
+  std::vector<CompliantContact> cs;
+  ModelConst mc;
+  explicit LayerOnBeam(int m, double seed) {
+    mc.zeta = 0.16;
+    const double R = 0.625e-3, h = 2.5e-4, mass = 2600 * M_PI * R * R * h;
+    const PairConst pc{M_PI * h / (0.91 / 1e9), R, mass, 1.0};
+    p.resize(m);
+    for (int a = 0; a < m; ++a) {
+      p[a].element = 2 + (48 * a) / m;
+      HermiteN((0.3 + 0.4 * std::fabs(std::sin(seed * (a + 1)))) * 2e-3, 2e-3, 500, p[a].N);
+      p[a].ny = 1.0, p[a].nx = 0.0;
+    }
+    for (int a = 0; a < m; ++a) {
+      const double u = std::sin(seed * 7.1 * (a + 3)), v = std::cos(seed * 3.3 * (a + 1));
+      cs.push_back({&p[a], 2e-7 * (1.2 + u), 2e-5 * v, pc});
+    }
+  }
+};
+
+TEST(BandedCompliantSolver, MatchesTheDenseSolveOnALayerOfContacts) {
+  // The dense m x m solve (projected Newton and Gauss–Seidel on the forces) is the independent
+  // computation: the same problem, other unknowns. Both converge to ~1e-12 of the largest
+  // force, so 1e-9 leaves room for the conditioning (g_aa kn ~ 10) and fails on any real
+  // difference (a contact given the wrong force is off by O(1)).
+  int solved = 0, fell_back = 0;
+  for (const double dt : {4e-7, 2e-5}) {
+    const Eigen::MatrixXd G = BeamCompliance(50, dt);
+    const double cv = 2 / dt;  // average acceleration: v = 2 du / dt
+    BandedCompliantSolver banded(G);
+    ASSERT_TRUE(banded.ok());
+    for (int trial = 0; trial < 20; ++trial) {
+      const LayerOnBeam layer(8 + 2 * trial, 0.37 + 0.11 * trial);
+      for (const double su : {1.0, 0.4}) {
+        const double sv = su == 1.0 ? cv : 0.4 * cv;
+        const CompliantSolution d =
+            CompliantContactSolver::Solve(layer.cs, G, sv, &HertzNormal::Eval, layer.mc, 0.0, su);
+        CompliantSolution b;
+        Eigen::VectorXd warm;
+        if (!banded.Solve(layer.cs, sv, &HertzNormal::Eval, layer.mc, su, &b, &warm)) {
+          ++fell_back;
+          EXPECT_EQ(warm.size(), static_cast<Eigen::Index>(layer.cs.size()));
+          continue;
+        }
+        ++solved;
+        double fmax = 0;
+        for (const auto& o : d.normal) fmax = std::max(fmax, o.fn);
+        ASSERT_GT(fmax, 0);
+        for (size_t a = 0; a < layer.cs.size(); ++a) {
+          EXPECT_NEAR(b.normal[a].fn, d.normal[a].fn, 1e-9 * fmax)
+              << dt << " " << trial << " " << a;
+          EXPECT_NEAR(b.dxi[a], d.dxi[a], 1e-9 * layer.cs[a].xi) << dt << " " << trial << " " << a;
+        }
+      }
+    }
+  }
+  // The banded solve is the fast path: it must settle on most of these (it falls back only
+  // where a contact rests at the dashpot's jump and its pin cycles).
+  EXPECT_GE(solved, 60) << fell_back << " fell back";
+}
+
 }  // namespace
 }  // namespace gleb::dem
