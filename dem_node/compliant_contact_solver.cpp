@@ -22,8 +22,8 @@ namespace {
 /// a smooth convex part plus a separable convex part (Tseng 2001, J. Optim. Theory Appl.
 /// 109:475); each coordinate step is the scalar root of F_a - psi_a(gm_aa F_a + sum_b!=a gm_ab
 /// F_b), increasing in F_a and bracketed by [0, psi_a(rest)] (at a jump: the jump itself),
-/// found by bisection. Converged when a sweep changes no force by more than
-/// 1e-13 of the largest; false after 1000 sweeps.
+/// found by Illinois false position from that bracket. Converged when a sweep changes no force by
+/// more than 1e-13 of the largest; false after 1000 sweeps.
 template <class Force>
 bool GaussSeidel(const Eigen::MatrixXd& gm, const Force& force, Eigen::VectorXd* Fio) {
   const int m = static_cast<int>(gm.rows());
@@ -35,9 +35,10 @@ bool GaussSeidel(const Eigen::MatrixXd& gm, const Force& force, Eigen::VectorXd*
     for (int a = 0; a < m; ++a) {
       const double rest = g[a] - gm(a, a) * F[a];
       auto r = [&](double x) { return x - force(a, rest + gm(a, a) * x); };
-      // The root of r, increasing, in [0, psi_a(rest)]: bisection, so that the result is a
-      // function of `rest` alone (a secant-accelerated search ends where its path led, and
-      // the sweeps can then cycle at the 1e-8 level).
+      // The root of r, increasing, in [0, psi_a(rest)], by a search that starts from that
+      // bracket every time, so that the result is a function of `rest` alone (a secant search
+      // started from the previous F ends where its path led, and the sweeps can then cycle at
+      // the 1e-8 level).
       double lo = 0, hi = force(a, rest), x;
       double rlo = r(lo), rhi;
       if (rlo >= 0) {
@@ -205,26 +206,52 @@ BandedCompliantSolver::BandedCompliantSolver(const Eigen::MatrixXd& G) {
   // The lower band, column by column; A + B^T S B keeps this pattern (a contact's 4 DOFs are
   // within 3 of each other, so the band is at least 3).
   band_ = std::max(band_, 3);
-  std::vector<Eigen::Triplet<double>> tr;
   col_.assign(nf_ + 1, 0);
   for (int j = 0; j < nf_; ++j) {
     col_[j] = static_cast<int>(a_.size());
-    for (int i = j; i <= std::min(j + band_, nf_ - 1); ++i) {
-      const double v = 0.5 * (A(i, j) + A(j, i));
-      a_.push_back(v);
-      tr.emplace_back(i, j, v);
-    }
+    for (int i = j; i <= std::min(j + band_, nf_ - 1); ++i) a_.push_back(0.5 * (A(i, j) + A(j, i)));
   }
   col_[nf_] = static_cast<int>(a_.size());
   for (const double v : a_) amax_ = std::max(amax_, std::fabs(v));
-  H_.resize(nf_, nf_);
-  H_.setFromTriplets(tr.begin(), tr.end());
-  H_.makeCompressed();
-  if (H_.nonZeros() != static_cast<Eigen::Index>(a_.size())) return;  // (an exact zero dropped)
-  llt_ =
-      std::make_unique<Eigen::SimplicialLLT<Sparse, Eigen::Lower, Eigen::NaturalOrdering<int>>>();
-  llt_->analyzePattern(H_);
+  h_.resize(a_.size());
   ok_ = true;
+}
+
+bool BandedCompliantSolver::Factor() {
+  // In place: h_ (lower band by columns) becomes L with H = L L^T; H(i, j) at
+  // h_[col_[j] + i - j] for j <= i <= j + band_.
+  double* L = h_.data();
+  for (int j = 0; j < nf_; ++j) {
+    double* cj = L + col_[j];
+    for (int k = std::max(0, j - band_); k < j; ++k) {
+      const double* ck = L + col_[k];
+      const double ljk = ck[j - k];
+      const int iend = std::min(k + band_, nf_ - 1);
+      for (int i = j; i <= iend; ++i) cj[i - j] -= ck[i - k] * ljk;
+    }
+    if (!(cj[0] > 0)) return false;
+    const double piv = std::sqrt(cj[0]);
+    cj[0] = piv;
+    for (int i = 1; i < col_[j + 1] - col_[j]; ++i) cj[i] /= piv;
+  }
+  return true;
+}
+
+void BandedCompliantSolver::Solve(const Eigen::VectorXd& r, Eigen::VectorXd* x) const {
+  const double* L = h_.data();
+  *x = r;
+  double* z = x->data();
+  for (int j = 0; j < nf_; ++j) {  // L z = r, by columns
+    const double* cj = L + col_[j];
+    z[j] /= cj[0];
+    for (int i = 1; i < col_[j + 1] - col_[j]; ++i) z[j + i] -= cj[i] * z[j];
+  }
+  for (int j = nf_ - 1; j >= 0; --j) {  // L^T x = z
+    const double* cj = L + col_[j];
+    double v = z[j];
+    for (int i = 1; i < col_[j + 1] - col_[j]; ++i) v -= cj[i] * z[j + i];
+    z[j] = v / cj[0];
+  }
 }
 
 void BandedCompliantSolver::MulA(const Eigen::VectorXd& x, Eigen::VectorXd* y) const {
@@ -267,7 +294,8 @@ bool BandedCompliantSolver::Solve(const std::vector<CompliantContact>& cs, doubl
       return 0.0;
     }
     const NormalOut o = law(cs[a].pc, mc, xi, cs[a].xi_dot - cv * g);
-    if (slope) *slope = o.fn > 0 ? su * o.kn + cv * o.cn : 0.0;
+    // -dpsi/dg: the stiffness, the dashpot, and the dashpot coefficient's own change with xi
+    if (slope) *slope = o.fn > 0 ? su * (o.kn + o.dcn * (cs[a].xi_dot - cv * g)) + cv * o.cn : 0.0;
     return o.fn;
   };
   // A contact whose law jumps at zero overlap (psi(g0-) = J > 0, psi(g0+) = 0, g0 = xi / su)
@@ -281,10 +309,14 @@ bool BandedCompliantSolver::Solve(const std::vector<CompliantContact>& cs, doubl
   auto jump = [&](int a) {  // the law just before zero overlap
     return law(cs[a].pc, mc, 1e-300 + 1e-16 * cs[a].xi, cs[a].xi_dot - cv * g0(a)).fn;
   };
-  Eigen::VectorXd y = Eigen::VectorXd::Zero(nf_), Ay(nf_), R(nf_), R0(nf_), d(nf_), Ad(nf_);
+  // Started from the last solve's beam answer: the loads change little from one DEM step to
+  // the next (2 iterations instead of 5 on the layer).
+  Eigen::VectorXd& y = y_;
+  if (y.size() != nf_) y = Eigen::VectorXd::Zero(nf_);
+  Eigen::VectorXd Ay(nf_), R(nf_), R0(nf_), d(nf_), Ad(nf_);
   Eigen::VectorXd F(m), Fold(m), g(m), gd(m), slope(m);
-  double* hv = H_.valuePtr();
-  for (int a = 0; a < m; ++a) g[a] = 0, F[a] = psi(a, 0.0, &slope[a]);
+  double* hv = h_.data();
+  for (int a = 0; a < m; ++a) g[a] = rowdot(a, y), F[a] = psi(a, g[a], &slope[a]);
   // Not settled: the last iterate's forces start the dense solve's Gauss–Seidel.
   auto fail = [&] {
     if (warm) *warm = F;
@@ -295,6 +327,7 @@ bool BandedCompliantSolver::Solve(const std::vector<CompliantContact>& cs, doubl
       if (idx[a][p] >= 0) (*v)[idx[a][p]] += b[a][p] * f;
   };
   bool done = false;
+  double r_prev = HUGE_VAL;
   for (int it = 0; it < 30 && !done; ++it) {
     // R0 = A y - B^T F over the free contacts, R = R0 - B^T lambda over the pinned;
     // H = A + B^T S B over the free contacts.
@@ -325,16 +358,20 @@ bool BandedCompliantSolver::Solve(const std::vector<CompliantContact>& cs, doubl
           std::max(F.lpNorm<Eigen::Infinity>(), amax_ * y.lpNorm<Eigen::Infinity>());
       bool pins_ok = true;
       for (const int a : pins)
-        pins_ok = pins_ok && std::fabs(g[a] - g0(a)) <= 1e-13 * std::fabs(g0(a)) &&
-                  lambda[a] >= 0 && lambda[a] <= jump(a);
-      if (pins_ok && R.lpNorm<Eigen::Infinity>() <= 1e-13 * scale) {
+        pins_ok = pins_ok && std::fabs(g[a] - g0(a)) <= 1e-13 * std::fabs(g0(a)) && lambda[a] >= 0;
+      // or, stagnating (no halving) at the roundoff floor of a contact near zero overlap, where
+      // the law's slope is unbounded: within 1e-10 after the third iteration.
+      const double rn = R.lpNorm<Eigen::Infinity>();
+      const bool floor = it >= 3 && rn >= 0.5 * r_prev && rn <= 1e-10 * scale;
+      r_prev = rn;
+      if (pins_ok && (rn <= 1e-13 * scale || floor)) {
         done = true;
         break;
       }
     }
-    llt_->factorize(H_);
-    if (llt_->info() != Eigen::Success) return fail();
-    d = -llt_->solve(R0);
+    if (!Factor()) return fail();
+    Solve(R0, &d);
+    d = -d;
     if (!pins.empty()) {
       // d = d0 + Z lambda with Z = H^-1 Bk^T, and Bk (y + d) = g0 for the pinned rows.
       const int k = static_cast<int>(pins.size());
@@ -343,7 +380,9 @@ bool BandedCompliantSolver::Solve(const std::vector<CompliantContact>& cs, doubl
       for (int c = 0; c < k; ++c) {
         col.setZero();
         addB(pins[c], 1.0, &col);
-        Z.col(c) = llt_->solve(col);
+        Eigen::VectorXd z;
+        Solve(col, &z);
+        Z.col(c) = z;
       }
       for (int r = 0; r < k; ++r) {
         rhs[r] = g0(pins[r]) - rowdot(pins[r], y) - rowdot(pins[r], d);
@@ -404,10 +443,14 @@ bool BandedCompliantSolver::Solve(const std::vector<CompliantContact>& cs, doubl
     }
     y += alpha * d;
     Fold = F;
-    // Unpin where the multiplier left [0, J]: the contact opens (< 0) or closes (> J).
+    // Unpin where the multiplier turned negative: the contact opens. Not where it exceeds J:
+    // the 2D Hertz dashpot has no true jump (cn ~ 1 / sqrt(ln(4 R / xi)) vanishes as xi -> 0,
+    // but only logarithmically), so J depends on how near zero it is taken, and a pinned force
+    // above it means a contact at an overlap inside the stalled bracket (<= 1e-9 of the step's
+    // change of that overlap) rather than at zero; unpinning it there only cycles.
     for (size_t c = 0; c < pins.size();) {
       const int a = pins[c];
-      if (lambda[a] < 0 || lambda[a] > jump(a)) {
+      if (lambda[a] < 0) {
         pinned[a] = 0;
         pins.erase(pins.begin() + static_cast<long>(c));
       } else {
@@ -419,7 +462,10 @@ bool BandedCompliantSolver::Solve(const std::vector<CompliantContact>& cs, doubl
       F[a] = pinned[a] ? lambda[a] : psi(a, g[a], &slope[a]);
     }
   }
-  if (!done) return fail();
+  if (!done) {
+    y.setZero();  // the next solve starts afresh
+    return fail();
+  }
   out->dxi.assign(m, 0.0);
   out->normal.assign(m, NormalOut{0, 0, 0, 0});
   for (int a = 0; a < m; ++a) {

@@ -5,8 +5,6 @@
 /// rate xi_dot_free_c - cv sum_d g_cd F_d (cv the FEM step's velocity factor), and the normal
 /// forces satisfy F_c = Fn(xi_c(F), xi_dot_c(F)) for every contact.
 #include <Eigen/Dense>
-#include <Eigen/SparseCholesky>
-#include <memory>
 #include <vector>
 
 #include "dem_node/beam_surface.hpp"
@@ -70,7 +68,9 @@ class BandedCompliantSolver {
   bool ok() const { return ok_; }
   int bandwidth() const { return band_; }
   /// As CompliantContactSolver::Solve for laws that clamp the force at zero (no attraction),
-  /// to |dF| <= 1e-12 |F|_inf; false when 100 Newton iterations do not settle (the caller then
+  /// starting from the last solve's beam answer, to a residual of 1e-13 of its terms (or its
+  /// roundoff floor below 1e-10; docs/coupling.md, "Many contacts"); false when 30 Newton
+  /// iterations do not settle (the caller then
   /// uses the dense solve, whose Gauss–Seidel handles a law that jumps at zero overlap: the
   /// 2D Hertz dashpot of a contact closing fast, where Newton stalls), with the last iterate's
   /// forces in `warm` when given.
@@ -79,15 +79,19 @@ class BandedCompliantSolver {
              Eigen::VectorXd* warm = nullptr);
 
  private:
-  using Sparse = Eigen::SparseMatrix<double>;
   bool ok_ = false;
   int band_ = 0, nf_ = 0;
   std::vector<int> free_;  ///< full DOF -> free DOF index, -1 where G moves nothing
   std::vector<double> a_;  ///< A's lower band in the sparse matrix's value order
   double amax_ = 0;        ///< its largest entry
+  Eigen::VectorXd y_;      ///< the last solve's beam answer, where the next one starts
   std::vector<int> col_;   ///< start of each column's values
-  Sparse H_;               ///< A + B^T S B, lower band
-  std::unique_ptr<Eigen::SimplicialLLT<Sparse, Eigen::Lower, Eigen::NaturalOrdering<int>>> llt_;
+  std::vector<double> h_;  ///< A + B^T S B in a_'s layout, then its Cholesky factor L
+  /// The band Cholesky factorisation of h_ in place (false: not positive definite), and the
+  /// solve with it. (Eigen's SimplicialLLT did the same with a permuted copy per
+  /// factorisation: a third of the solve's time on the layer.)
+  bool Factor();
+  void Solve(const Eigen::VectorXd& r, Eigen::VectorXd* x) const;
   void MulA(const Eigen::VectorXd& x, Eigen::VectorXd* y) const;
 };
 

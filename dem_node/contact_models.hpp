@@ -32,10 +32,11 @@ struct ModelConst {
 };
 
 struct NormalOut {
-  double fn_el;  ///< elastic part (N)
-  double fn;     ///< total, clamped >= 0 unless attraction (N)
-  double kn;     ///< tangent stiffness (N/m)
-  double cn;     ///< dashpot coefficient used (N s/m)
+  double fn_el;    ///< elastic part (N)
+  double fn;       ///< total, clamped >= 0 unless attraction (N)
+  double kn;       ///< tangent stiffness (N/m)
+  double cn;       ///< dashpot coefficient used (N s/m)
+  double dcn = 0;  ///< d cn / d xi (N s/m^2): the compliant solve's exact slope (unused elsewhere)
 };
 
 // The laws below are branch-free (selects, no early returns) and call no libm function but
@@ -51,7 +52,9 @@ struct HertzNormal {
     const double cn = 2.0 * m.zeta * std::sqrt(p.mstar * kn);
     const double f = fel + cn * xi_dot;
     const double fn = (!m.attraction & (f < 0)) ? 0.0 : f;
-    return {fel, fn, kn, cn};
+    // d kn / d xi = k0 (1 + 2 iL) iL^2 / xi; cn ~ sqrt(kn): d cn = cn / (2 kn) d kn
+    const double dcn = cn * (1.0 + 2.0 * iL) * iL / ((1.0 + iL) * 2.0 * xi);
+    return {fel, fn, kn, cn, dcn};
   }
   static double MaxOverlap(const PairConst& p) { return 4.0 * p.rstar / M_E; }
 };

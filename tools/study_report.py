@@ -2,7 +2,7 @@
 
 Numbers per run (report.json "runs"):
   free vibration: mass ratio mu (layer / beam), f0 (the bare clamped-clamped beam, closed form),
-    f1 (peak of the amplitude spectrum of the mean beam displacement over t >= spectrum_from,
+    f1 (peak of the amplitude spectrum of the mean beam displacement over t >= FREE_FROM,
     Hann window, parabolic peak), f0 / sqrt(1 + mu) (the mass-loaded beam) and f1's deviation
     from it, the decay rate and frequency of a damped-sine fit of the same signal (scipy
     curve_fit, standard errors), the highest midspan position (> 0: above the straight beam);
@@ -25,6 +25,26 @@ from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
 import plot_run  # noqa: E402 - tools/plot_run.py: scene parsing, chains, spectra
+
+
+# Free vibration is analysed from FREE_FROM (the layer has landed on the beam: the first few
+# ms are the drop) and fitted up to FIT_END, while the ringing is well above the residual
+# motion: at 9-13 /s the amplitude is down to 1 % by 0.4-0.5 s, after which the mean beam
+# displacement holds only a 1e-9 m residual (on the 159-disk layer: a 87.6 Hz beam mode with
+# rolling resistance and slow creep at ~4 Hz without), which the scenes' spectrum_from = 0.5 s
+# had picked as "the" frequency. The fit is repeated over the early and late halves of the
+# window: the damping of a granular layer depends on the amplitude (friction), and so may the
+# frequency. Runs shorter than these (--quick) use the same fractions of their duration.
+FREE_FROM, FIT_END, FIT_SPLIT = 0.02, 0.5, 0.2
+FREE_DURATION = 2.5  # the paper scenes' free-vibration length, for the --quick scaling
+
+
+def free_windows(duration):
+    """(analysis start, fit end, split) in s for a free-vibration run of this duration."""
+    k = min(1.0, duration / FREE_DURATION)
+    if k < 1.0:  # a shortened run: the fit needs its whole length
+        return 0.2 * duration, duration, 0.6 * duration
+    return FREE_FROM, FIT_END, FIT_SPLIT
 
 
 def _scene(f):
@@ -125,12 +145,18 @@ def analyse(run, path):
         t, w = _mean_w(f)
         tm, wm = _midspan(f)
         if run.kind == "free":
-            t_from = float(sc.get("output", {}).get("spectrum_from", 0.0))
+            t_from, t_end, t_split = free_windows(float(t[-1]))
             sel = t >= t_from
             spec = _spectrum(t[sel], w[sel])
             out["f1"] = spec[2] if spec else None
-            lam, dlam, fr, dfr = damped_sine(t[sel], w[sel])
-            out.update(decay=lam, decay_err=dlam, f_fit=fr, f_fit_err=dfr)
+            fit = sel & (t <= t_end)
+            lam, dlam, fr, dfr = damped_sine(t[fit], w[fit])
+            out.update(decay=lam, decay_err=dlam, f_fit=fr, f_fit_err=dfr,
+                       fit_window=[t_from, t_end])
+            for tag, a, b in (("early", t_from, t_split), ("late", t_split, t_end)):
+                part = (t >= a) & (t <= b)
+                lam, _, fr, _ = damped_sine(t[part], w[part])
+                out[f"decay_{tag}"], out[f"f_fit_{tag}"] = lam, fr
             if out["f1"]:
                 out["f1_vs_mass_loaded_pct"] = 100 * (out["f1"] / out["f_mass_loaded"] - 1)
             out["highest_midspan_m"] = float(np.max(wm[tm > 0]))
@@ -243,7 +269,7 @@ def figures(res, out, runs_dir):
             with h5py.File(os.path.join(runs_dir, r["name"] + ".h5"), "r") as f:
                 t, w = _mean_w(f)
                 sc = _scene(f)
-            t_from = float(sc.get("output", {}).get("spectrum_from", 0.0))
+            t_from = free_windows(float(t[-1]))[0]
             s = _spectrum(t[t >= t_from], w[t >= t_from])
             if s:
                 ax.semilogy(s[0], s[1], lw=0.9, ls="-" if r["rolling"] else "--",
@@ -428,14 +454,23 @@ def write(runs, out, args, wall, interrupted):
     free = [r for r in res if r["kind"] == "free" and r.get("mu") is not None]
     if free:
         L += ["", "## Free vibration", "",
+              "f1: the spectrum's peak from the analysis start; the damped-sine fit over the "
+              "fit window, and again over its early and late parts (the amplitude dependence: "
+              "friction damps a granular layer by amounts that depend on the amplitude).",
+              "",
               "| run | mu | f0 (Hz) | f1 (Hz) | f0/sqrt(1+mu) (Hz) | f1 vs mass-loaded | "
-              "damped-sine f (Hz) | decay (1/s) | highest midspan (m) |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              "fit window (s) | damped-sine f (Hz) | decay (1/s) | f early / late (Hz) | "
+              "decay early / late (1/s) | highest midspan (m) |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in free:
+            fw = r.get("fit_window") or [None, None]
             L.append(f"| {r['name']} | {r['mu']:.2f} | {r['f0']:.3f} | {_f(r.get('f1'))} | "
                      f"{r['f_mass_loaded']:.3f} | {_f(r.get('f1_vs_mass_loaded_pct'), '{:+.2f} %')}"
+                     f" | {_f(fw[0], '{:g}')}–{_f(fw[1], '{:g}')}"
                      f" | {_f(r.get('f_fit'))} ± {_f(r.get('f_fit_err'), '{:.2g}')} | "
                      f"{_f(r.get('decay'))} ± {_f(r.get('decay_err'), '{:.2g}')} | "
+                     f"{_f(r.get('f_fit_early'))} / {_f(r.get('f_fit_late'))} | "
+                     f"{_f(r.get('decay_early'))} / {_f(r.get('decay_late'))} | "
                      f"{_f(r.get('highest_midspan_m'), '{:.3g}')} |")
     bend = [r for r in res if r["kind"] == "bending" and r.get("mu") is not None]
     if bend:

@@ -19,8 +19,8 @@ q0 = w / 0.17 ~= 6 w: Q0_MULTIPLE = 6, the same multiple for every layer (so the
 through the same states at the same times; q0 in N/m is in each file's comment).
 
 Free vibration (sec. 5.4): the layer placed close-packed on the straight beam, free motion
-under self-weight for 2.5 s (the spectrum of the mean beam displacement over [0.5, 2.5] s,
-0.5 Hz resolution before zero padding).
+under self-weight for 2.5 s (the logger's spectrum of the mean beam displacement over
+[0.02, 2.5] s, after the layer has landed; tools/study_report.py analyses the same signal).
 
 Outputs: the beam every 2e-4 s (spectrum: Nyquist 2.5 kHz), the disks only at the snapshot
 times and every 0.025 s (output.disk_interval), chunked and deflated.
@@ -140,7 +140,7 @@ def scene(kind, n, roll):
         title="Paper sec. 5.4, free vibration: the close-packed layer placed on the straight "
               "beam, free motion under self-weight.",
         load_comment="", duration="2.5", snapshots=", ".join(fmt(t) for t in FREE_SNAPSHOTS),
-        spectrum="true", spectrum_from="0.5", loads="", **common)
+        spectrum="true", spectrum_from="0.02", loads="", **common)
 
 
 def all_scenes():
