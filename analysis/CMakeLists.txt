@@ -9,6 +9,6 @@ add_library(gleb_analysis_ecb ecb.cpp)
 gleb_target_defaults(gleb_analysis_ecb)
 target_link_libraries(gleb_analysis_ecb PUBLIC Eigen3::Eigen)
 # Damped-sine fit of free vibration (frequency, decay rate, with standard errors).
-add_library(gleb_damped_sine damped_sine.cpp)
+add_library(gleb_damped_sine damped_sine.cpp ringing.cpp)
 gleb_target_defaults(gleb_damped_sine)
 target_link_libraries(gleb_damped_sine PUBLIC gleb_spectrum PRIVATE Eigen3::Eigen)

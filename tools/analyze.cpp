@@ -1,6 +1,9 @@
 // gleb_analyze: the free-vibration analysis of a run (SPEC §5.4, §6): the amplitude spectrum of
-// the mean vertical displacement of all beam nodes, its resonant (peak) frequency compared with
-// the mass-loaded clamped-clamped beam f0 / sqrt(1 + mu), and the midspan deflection history.
+// the mean vertical displacement of all beam nodes and its resonant (peak) frequency, a
+// damped-sine fit of the same signal (frequency and decay rate with standard errors, and
+// whether it rings at all: analysis/ringing.hpp), compared with the mass-loaded clamped-clamped
+// beam f0 / sqrt(1 + mu) for a distributed layer or, for one disk at midspan, with the
+// point-mass frequency; and the midspan deflection history.
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/ringing.hpp"
 #include "analysis/spectrum.hpp"
 #include "common/h5.hpp"
 #include "common/json_text.hpp"
@@ -33,6 +37,11 @@ struct Result {
   double t_from = 0, t_to = 0, dt = 0;
   bool dropped_last = false;
   Spectrum spectrum;
+  gleb::analysis::Ringing ringing;
+  /// One disk at midspan: Rayleigh's point-mass frequency (static-deflection shape: the beam
+  /// adds 13/35 of its mass to the disk's on the midspan stiffness 192 E I / L^3); 0 otherwise.
+  double f_point = 0;
+  double disk_x = -1;
   double midspan_x = 0, mid_min = 0, mid_max = 0, mid_mean = 0, mid_final = 0;  // m
 };
 
@@ -65,12 +74,19 @@ Result Analyze(const std::string& path, double from, const gleb::analysis::Spect
   if (scene.has_dem)
     for (const auto& d : scene.dem.disks) {
       r.disk_mass += d.density * std::numbers::pi * d.radius * d.radius * d.thickness;
+      r.disk_x = d.x;
       ++r.disks;
     }
   r.mu = r.disk_mass / r.beam_mass;
   r.boundary = b.boundary;
   r.f0 = gleb::analysis::ClampedClampedFirstFrequency(b);
   r.f_loaded = gleb::analysis::MassLoadedFrequency(r.f0, r.mu);
+  if (r.disks == 1 && std::abs(r.disk_x - 0.5 * b.length) <= 0.01 * b.length &&
+      b.boundary == "clamped-clamped") {
+    const double I = b.depth * b.thickness * b.thickness * b.thickness / 12;
+    const double k = 192 * b.youngs_modulus * I / (b.length * b.length * b.length);
+    r.f_point = std::sqrt(k / (r.disk_mass + 13.0 / 35.0 * r.beam_mass)) / (2 * std::numbers::pi);
+  }
 
   // Rows at t >= from, uniformly spaced. The logger appends the last state even when it falls
   // between two output intervals: such a short last step is left out.
@@ -102,8 +118,9 @@ Result Analyze(const std::string& path, double from, const gleb::analysis::Spect
   r.t_to = time[i1 - 1];
 
   const std::vector<double> rows_used(w.begin() + i0 * nodes, w.begin() + i1 * nodes);
-  r.spectrum = gleb::analysis::AmplitudeSpectrum(
-      gleb::analysis::MeanBeamDisplacement(rows_used, nodes), r.dt, opt);
+  const auto mean = gleb::analysis::MeanBeamDisplacement(rows_used, nodes);
+  r.spectrum = gleb::analysis::AmplitudeSpectrum(mean, r.dt, opt);
+  if (mean.size() >= 16) r.ringing = gleb::analysis::AnalyseRinging(mean, r.dt, r.t_from);
 
   // Midspan: the node nearest x = L / 2 (node positions from /beam/x when recorded).
   int mid = nodes / 2;
@@ -137,7 +154,16 @@ void PrintText(const Result& r) {
   std::printf("f0 (beam alone, clamped-clamped closed form) = %.4f Hz%s%s\n", r.f0,
               r.boundary == "clamped-clamped" ? "" : "; NOTE: the scene's boundary is ",
               r.boundary == "clamped-clamped" ? "" : r.boundary.c_str());
-  std::printf("f0 / sqrt(1 + mu) = %.4f Hz\n", r.f_loaded);
+  if (r.disks == 1)
+    std::printf("one disk: a point mass, not a distributed layer (no mass-loaded comparison); %s\n",
+                r.f_point > 0
+                    ? ("point-mass frequency (Rayleigh: disk + 13/35 of the beam on 192 EI/L^3; "
+                       "+1.6 % at a massless disk, less for heavier ones) = " +
+                       std::to_string(r.f_point) + " Hz")
+                          .c_str()
+                    : "the disk is not at midspan: no point-mass frequency is given");
+  else
+    std::printf("f0 / sqrt(1 + mu) = %.4f Hz\n", r.f_loaded);
   std::printf("analysed interval: t in [%.6g, %.6g] s, %d samples every %.6g s%s\n", r.t_from,
               r.t_to, s.n_signal, r.dt,
               r.dropped_last ? " (last state off the output grid left out)" : "");
@@ -145,11 +171,27 @@ void PrintText(const Result& r) {
       "spectrum of the mean displacement of all beam nodes: %s window, zero padding %d "
       "(n_fft %d), bin %.6g Hz, resolution 1/T %.6g Hz\n",
       s.window.c_str(), s.zero_padding, s.n_fft, s.df, 1.0 / (s.n_signal * r.dt));
-  const double diff = s.peak_frequency - r.f_loaded;
   std::printf("resonant (peak) frequency = %.4f Hz, amplitude %.6e m\n", s.peak_frequency,
               s.peak_amplitude);
-  std::printf("difference from f0 / sqrt(1 + mu): %+.4f Hz (%+.2f %%)\n", diff,
-              100.0 * diff / r.f_loaded);
+  const auto& g = r.ringing;
+  if (g.rings)
+    std::printf(
+        "damped-sine fit: f = %.4f +- %.2g Hz, decay rate %.4g +- %.2g 1/s, amplitude %.4g m "
+        "(explains %.1f %% of the variance)\n",
+        g.fit.frequency, g.fit.frequency_se, g.fit.decay_rate, g.fit.decay_rate_se, g.fit.amplitude,
+        100 * g.explained);
+  else
+    std::printf(
+        "damped-sine fit: the signal does not ring (the best damped sine explains %.1f %% of the "
+        "variance over %.1f of its periods): no frequency beyond the spectrum's peak\n",
+        100 * g.explained, g.cycles);
+  const double ref = r.disks == 1 ? r.f_point : r.f_loaded;
+  if (ref > 0) {
+    const double diff = s.peak_frequency - ref;
+    std::printf("difference from %s: %+.4f Hz (%+.2f %%)\n",
+                r.disks == 1 ? "the point-mass frequency" : "f0 / sqrt(1 + mu)", diff,
+                100.0 * diff / ref);
+  }
   std::printf(
       "midspan (x = %.6g m) deflection over the interval: min %.6f mm, max %.6f mm, mean %.6f mm, "
       "final %.6f mm\n",
@@ -166,12 +208,18 @@ void PrintJson(const Result& r) {
       "\"dt_s\": %.10g, \"dropped_last_state\": %s, \"window\": %s, \"zero_padding\": %d, "
       "\"n_fft\": %d, \"df_hz\": %.10g, \"peak_frequency_hz\": %.10g, \"peak_amplitude_m\": "
       "%.10g, \"difference_hz\": %.10g, \"difference_percent\": %.10g, \"midspan\": {\"x_m\": "
-      "%.10g, \"min_mm\": %.10g, \"max_mm\": %.10g, \"mean_mm\": %.10g, \"final_mm\": %.10g}}\n",
+      "%.10g, \"min_mm\": %.10g, \"max_mm\": %.10g, \"mean_mm\": %.10g, \"final_mm\": %.10g}, "
+      "\"point_mass_frequency_hz\": %s, \"damped_sine\": {\"rings\": %s, \"frequency_hz\": "
+      "%.10g, \"frequency_se_hz\": %.4g, \"decay_rate\": %.10g, \"decay_rate_se\": %.4g, "
+      "\"explained\": %.6g}}\n",
       JsonString(r.file).c_str(), JsonString(r.run_id).c_str(), r.beam_mass, r.disks, r.disk_mass,
       r.mu, JsonString(r.boundary).c_str(), r.f0, r.f_loaded, r.t_from, r.t_to, s.n_signal, r.dt,
       r.dropped_last ? "true" : "false", JsonString(s.window).c_str(), s.zero_padding, s.n_fft,
       s.df, s.peak_frequency, s.peak_amplitude, diff, 100.0 * diff / r.f_loaded, r.midspan_x,
-      1e3 * r.mid_min, 1e3 * r.mid_max, 1e3 * r.mid_mean, 1e3 * r.mid_final);
+      1e3 * r.mid_min, 1e3 * r.mid_max, 1e3 * r.mid_mean, 1e3 * r.mid_final,
+      r.f_point > 0 ? std::to_string(r.f_point).c_str() : "null",
+      r.ringing.rings ? "true" : "false", r.ringing.fit.frequency, r.ringing.fit.frequency_se,
+      r.ringing.fit.decay_rate, r.ringing.fit.decay_rate_se, r.ringing.explained);
 }
 
 }  // namespace

@@ -77,11 +77,12 @@ constexpr double kTEnd = 1.5;
 /// w(x, t) = phi(x) (kSag + kAmp sin(2 pi kF t) + [t < 0.5] kTransient sin(2 pi 20 t)),
 /// phi = (1 - cos(2 pi x / L)) / 2, rows every kDt to kTEnd and, like the logger, one last state
 /// off the output grid. `rows` < 0: all.
-std::string WriteRun(const std::string& name, bool with_w = true, int rows = -1) {
+std::string WriteRun(const std::string& name, bool with_w = true, int rows = -1,
+                     const char* scene = kScene) {
   const std::string path = ::testing::TempDir() + "gleb_analyze_" + name + ".h5";
   auto f = gleb::h5::File::Create(path);
   const hid_t id = f.id();
-  gleb::h5::WriteAttr(id, "/", "scene_text", kScene);
+  gleb::h5::WriteAttr(id, "/", "scene_text", scene);
   gleb::h5::WriteAttr(id, "/", "scene_path", "scenes/layer_159.toml");
   gleb::h5::WriteAttr(id, "/", "run_id", "synthetic");
   gleb::h5::MakeGroups(id, "/beam");
@@ -160,6 +161,68 @@ TEST(GlebAnalyze, ReportsTheResonanceAndTheMassRatio) {
   EXPECT_NEAR(After(r.out, "mm, max "), 1e3 * (kSag + kAmp), 1e-4);
   EXPECT_NEAR(After(r.out, "mm, mean "), 1e3 * kSag, 1e-4);
   EXPECT_NEAR(After(r.out, "mm, final "), 1e3 * kSag, 1e-4);
+}
+
+TEST(GlebAnalyze, FitsADampedSineWhereTheSignalRings) {
+  // From 0.5 s the synthetic motion is a steady 45 Hz sine: the fit finds it with no decay
+  // (within 5 standard errors; the signal has no noise, so the errors are round-off small and
+  // the absolute floors are the fit's own tolerance, damped_sine_test).
+  const Outcome r = Analyze(WriteRun("fit") + " --from 0.5 --json");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("\"rings\": true"), std::string::npos) << r.out;
+  EXPECT_NEAR(After(r.out, "\"damped_sine\": {\"rings\": true, \"frequency_hz\": "), kF, 1e-6);
+  EXPECT_NEAR(After(r.out, "\"decay_rate\": "), 0.0, 1e-6);
+  EXPECT_NEAR(After(r.out, "\"explained\": "), 1.0, 1e-9);
+  // (Signals that do not ring, a chattering disk and creep: ringing_test.)
+}
+
+/// The one-disk validation scene's disk and beam (scenes/validation_balanced.toml, a copy).
+const char* const kOneDisk = R"([run]
+name = "one_disk"
+duration = 1.5
+[coupling]
+scheme = "serial-compliant"
+window = 2e-5
+[output]
+file = "out/one.h5"
+interval = 1e-4
+[beam]
+length = 0.1
+thickness = 2.5e-4
+depth = 2.5e-4
+elements = 50
+density = 8575
+youngs_modulus = 103e9
+poisson_ratio = 0.34
+gravity = true
+[dem]
+integrator = "gear5"
+dt = 2e-5
+[dem.contact]
+normal = "hertz2d"
+restitution = 0.6
+[[dem.disks]]
+x = 0.05
+rest_on_beam = true
+radius = 0.02
+thickness = 2.5e-4
+density = 1600
+youngs_modulus = 70e9
+poisson_ratio = 0.3
+)";
+
+TEST(GlebAnalyze, OneDiskIsComparedWithThePointMassNotTheMassLoadedBeam) {
+  // Rayleigh's point mass at midspan: f = sqrt(192 E I / L^3 / (M + 13/35 m_beam)) / 2 pi with
+  // M = 1600 pi 0.02^2 2.5e-4 = 5.0265e-4 kg, m_beam = 5.3594e-5 kg, I = 2.5e-4^4 / 12:
+  // 17.665 Hz (docs/coupling.md's closed form for the validation disk: 17.6649 Hz).
+  const Outcome r = Analyze(WriteRun("one_disk", true, -1, kOneDisk) + " --from 0.5");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("one disk: a point mass"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("f0 / sqrt(1 + mu) ="), std::string::npos) << r.out;
+  EXPECT_NEAR(After(r.out, "less for heavier ones) = "), 17.6649, 1e-3) << r.out;
+  EXPECT_NE(r.out.find("difference from the point-mass frequency"), std::string::npos) << r.out;
+  const Outcome j = Analyze(WriteRun("one_disk_json", true, -1, kOneDisk) + " --json");
+  EXPECT_NEAR(After(j.out, "\"point_mass_frequency_hz\": "), 17.6649, 1e-3) << j.out;
 }
 
 TEST(GlebAnalyze, FromSelectsTheInterval) {
