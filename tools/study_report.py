@@ -156,6 +156,10 @@ def analyse(run, path):
             for tag, a, b in (("early", t_from, t_split), ("late", t_split, t_end)):
                 part = (t >= a) & (t <= b)
                 lam, _, fr, _ = damped_sine(t[part], w[part])
+                # A part where the ringing has died out fits noise: kept only near the
+                # whole window's frequency.
+                if fr is None or out["f_fit"] is None or abs(fr / out["f_fit"] - 1) > 0.1:
+                    lam, fr = None, None
                 out[f"decay_{tag}"], out[f"f_fit_{tag}"] = lam, fr
             if out["f1"]:
                 out["f1_vs_mass_loaded_pct"] = 100 * (out["f1"] / out["f_mass_loaded"] - 1)
@@ -177,9 +181,28 @@ def analyse(run, path):
     return out
 
 
+F_MIN = 5.0  # Hz: the peak search starts above creep and drift (the lowest Table-1 f1 ~ 15 Hz)
+
+
 def _spectrum(t, y):
+    """(frequencies, amplitudes, peak) with the peak searched above F_MIN and refined by a
+    parabola through its bin and the two beside it (plot_run.spectrum_of searches from the
+    first bin, where a drifting signal puts its largest amplitude)."""
     s = plot_run.spectrum_of(t, y)
-    return None if s is None else (s[0], s[1], float(s[2]))
+    if s is None:
+        return None
+    freq, amp = s[0], s[1]
+    idx = np.nonzero(freq >= F_MIN)[0]
+    if len(idx) < 3:
+        return None
+    k = int(idx[np.argmax(amp[idx])])
+    peak = float(freq[k])
+    if idx[0] < k < len(amp) - 1:
+        a, b, c = amp[k - 1], amp[k], amp[k + 1]
+        den = a - 2 * b + c
+        if den != 0:
+            peak = float(freq[k] + 0.5 * (a - c) / den * (freq[1] - freq[0]))
+    return freq, amp, peak
 
 
 # --------------------------------------------------------------------------------------------
