@@ -22,6 +22,7 @@ The report is DIR/report.md with its PNGs beside it (docs/study.md says what eac
 import argparse
 import fnmatch
 import glob
+import json
 import math
 import os
 import re
@@ -140,6 +141,25 @@ def scene_for_run(run, out):
     return text, part
 
 
+def _wall_path(out, name):
+    return os.path.join(out, "runs", name + ".wall.json")
+
+
+def save_wall(out, run):
+    """A finished run's wall time beside its HDF5 file, for the reports of later invocations
+    (a resumed study or --report-only), which do not rerun it."""
+    with open(_wall_path(out, run.name), "w") as f:
+        json.dump({"wall_s": run.wall, "finished": time.strftime("%Y-%m-%d %H:%M:%S %Z")}, f)
+
+
+def load_wall(out, run):
+    try:
+        with open(_wall_path(out, run.name)) as f:
+            run.wall = float(json.load(f)["wall_s"])
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+
+
 def start(run, out, runner):
     text, part = scene_for_run(run, out)
     scene = os.path.join(out, "scenes", run.name + ".toml")
@@ -179,6 +199,7 @@ def poll(run, out):
     if run.proc.returncode == 0 and complete:
         os.replace(part, final)
         run.status, run.t, run.size = "done", run.duration, os.path.getsize(final)
+        save_wall(out, run)
     else:
         lines = [ln for ln in run.stderr_tail.splitlines() if ln.strip()]
         errs = [ln for ln in lines if re.search(r"error|fail|stopp|guard|blow", ln, re.I)]
@@ -212,6 +233,7 @@ def run_study(runs, out, runner, jobs):
             if complete and old == text:
                 r.status, r.t, r.size = "skipped", r.duration, os.path.getsize(final)
                 r.message = "complete from an earlier run of the study, not rerun"
+                load_wall(out, r)
     pending = [r for r in runs if r.status == "pending"]
     # Largest first: the long runs do not end the study alone.
     pending.sort(key=lambda r: -r.duration * r.disks)
@@ -300,6 +322,8 @@ def main(argv=None):
                 ok, _ = h5_complete(final)
                 r.status = "skipped" if ok else "missing"
                 r.size = os.path.getsize(final) if ok else None
+                if ok:
+                    load_wall(out, r)
         sys.path.insert(0, HERE)
         import study_report  # noqa: E402
 

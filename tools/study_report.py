@@ -161,8 +161,11 @@ def analyse(run, path):
                 if fr is None or out["f_fit"] is None or abs(fr / out["f_fit"] - 1) > 0.1:
                     lam, fr = None, None
                 out[f"decay_{tag}"], out[f"f_fit_{tag}"] = lam, fr
-            if out["f1"]:
-                out["f1_vs_mass_loaded_pct"] = 100 * (out["f1"] / out["f_mass_loaded"] - 1)
+            # The frequency the claims use: the fit's (standard error ~0.01 Hz) where it
+            # converged, else the spectrum's peak (bins of 0.4 Hz, parabolic refinement).
+            out["f_meas"] = out["f_fit"] or out["f1"]
+            if out["f_meas"]:
+                out["f1_vs_mass_loaded_pct"] = 100 * (out["f_meas"] / out["f_mass_loaded"] - 1)
             out["highest_midspan_m"] = float(np.max(wm[tm > 0]))
             out["peak_amplitude_m"] = float(np.max(spec[1])) if spec else None
         else:
@@ -308,8 +311,8 @@ def figures(res, out, runs_dir):
         mus = np.linspace(0, max(40, max(r["mu"] for r in free)), 200)
         ax.plot(mus, 1 / np.sqrt(1 + mus), "k-", label="mass-loaded beam 1/sqrt(1 + mu)")
         for roll, mk in ((True, "o"), (False, "s")):
-            rr = [r for r in free if r["rolling"] == roll and r.get("f1")]
-            ax.plot([r["mu"] for r in rr], [r["f1"] / r["f0"] for r in rr], mk, mfc="none",
+            rr = [r for r in free if r["rolling"] == roll and r.get("f_meas")]
+            ax.plot([r["mu"] for r in rr], [r["f_meas"] / r["f0"] for r in rr], mk, mfc="none",
                     label=f"gleb, {'with' if roll else 'without'} rolling resistance")
         ax.set_xscale("symlog", linthresh=1)
         ax.set_xlabel("mass ratio mu (layer / beam)")
@@ -358,7 +361,7 @@ def figures(res, out, runs_dir):
 def claims(res):
     """(claim, ours, verdict) rows: verdict agrees / disagrees / not measured."""
     rows = []
-    free = [r for r in res if r["kind"] == "free" and r.get("f1")]
+    free = [r for r in res if r["kind"] == "free" and r.get("f_meas")]
     if free:
         dev = [abs(r["f1_vs_mass_loaded_pct"]) for r in free]
         worst = max(free, key=lambda r: abs(r["f1_vs_mass_loaded_pct"]))
@@ -370,7 +373,7 @@ def claims(res):
         pairs = [(a, b) for a in free for b in free
                  if a["disks"] == b["disks"] and a["rolling"] and not b["rolling"]]
         if pairs:
-            shift = [100 * (a["f1"] / b["f1"] - 1) for a, b in pairs]
+            shift = [100 * (a["f_meas"] / b["f_meas"] - 1) for a, b in pairs]
             rows.append(("Rolling resistance does not shift the free-vibration frequency",
                          ", ".join(f"{a['disks']} disks {s:+.2f} %" for (a, _), s in
                                    zip(pairs, shift)),
@@ -477,11 +480,13 @@ def write(runs, out, args, wall, interrupted):
     free = [r for r in res if r["kind"] == "free" and r.get("mu") is not None]
     if free:
         L += ["", "## Free vibration", "",
-              "f1: the spectrum's peak from the analysis start; the damped-sine fit over the "
-              "fit window, and again over its early and late parts (the amplitude dependence: "
+              "f1: the spectrum's peak from the analysis start (above 5 Hz); the damped-sine fit "
+              "over the fit window (its frequency is the one compared with the mass-loaded "
+              "beam and in the claims), and again over its early and late parts (the amplitude "
+              "dependence: "
               "friction damps a granular layer by amounts that depend on the amplitude).",
               "",
-              "| run | mu | f0 (Hz) | f1 (Hz) | f0/sqrt(1+mu) (Hz) | f1 vs mass-loaded | "
+              "| run | mu | f0 (Hz) | f1 (Hz) | f0/sqrt(1+mu) (Hz) | fit f vs mass-loaded | "
               "fit window (s) | damped-sine f (Hz) | decay (1/s) | f early / late (Hz) | "
               "decay early / late (1/s) | highest midspan (m) |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|"]

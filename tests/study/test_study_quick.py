@@ -56,6 +56,9 @@ rc2, log2 = run("paper", "--quick", "--jobs", "2", "--out", out)
 rep2 = json.load(open(os.path.join(out, "report.json")))
 check(rc2 == 0 and all(r["status"] == "skipped" for r in rep2["runs"]),
       "a second invocation reruns nothing")
+walls1 = {r["name"]: r["wall_s"] for r in rep["runs"]}
+check(all(r["wall_s"] is not None and r["wall_s"] == walls1[r["name"]] for r in rep2["runs"]),
+      "the second report keeps each run's wall time from the first")
 rc3, log3 = run("nosuch", "--out", out)
 check(rc3 == 2 and "unknown study 'nosuch'" in log3, "unknown study refused")
 rc4, log4 = run("paper", "--quick", "--only", "zzz*", "--out", out)
