@@ -9,5 +9,7 @@ bash scripts/build.sh
 echo "== sanitizer build (ASan + UBSan): unit and verification tests"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DGLEB_SANITIZE=ON -DGLEB_BUILD_BENCH=OFF >/dev/null
 cmake --build build-asan -j"$(nproc)" --target unit_verification_tests
+# In parallel (one per core): these are in-process tests, none timed; serially they took
+# ~10 of CI's 26 minutes.
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --output-on-failure -L 'unit|verification')
+  ctest --output-on-failure -j"$(nproc)" -L 'unit|verification')
