@@ -18,6 +18,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+# gleb_export writes ParaView files with Debian's VTK (libvtk9-dev): only these modules.
+find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
 find_package(Threads REQUIRED)
 find_program(LCM_GEN lcm-gen REQUIRED)
 

@@ -242,4 +242,28 @@ std::vector<double> Read(hid_t file, const std::string& path, std::vector<int64_
   return v;
 }
 
+std::vector<double> ReadRow(hid_t file, const std::string& path, int64_t row) {
+  hid_t ds = CheckId(H5Dopen2(file, path.c_str(), H5P_DEFAULT), "no dataset " + path);
+  hid_t sp = H5Dget_space(ds);
+  const int rank = H5Sget_simple_extent_ndims(sp);
+  hsize_t d[2] = {0, 1};
+  if (rank == 1 || rank == 2) H5Sget_simple_extent_dims(sp, d, nullptr);
+  if ((rank != 1 && rank != 2) || row < 0 || static_cast<hsize_t>(row) >= d[0]) {
+    H5Sclose(sp);
+    H5Dclose(ds);
+    throw std::runtime_error(path + ": no row " + std::to_string(row) + " (rank " +
+                             std::to_string(rank) + ", " + std::to_string(d[0]) + " rows)");
+  }
+  const hsize_t start[2] = {static_cast<hsize_t>(row), 0}, count[2] = {1, rank == 2 ? d[1] : 1};
+  H5Sselect_hyperslab(sp, H5S_SELECT_SET, start, nullptr, count, nullptr);
+  hid_t mem = H5Screate_simple(1, &count[1], nullptr);
+  std::vector<double> v(count[1]);
+  const herr_t e = H5Dread(ds, H5T_NATIVE_DOUBLE, mem, sp, H5P_DEFAULT, v.data());
+  H5Sclose(mem);
+  H5Sclose(sp);
+  H5Dclose(ds);
+  Check(e, "read " + path + " row " + std::to_string(row));
+  return v;
+}
+
 }  // namespace gleb::h5

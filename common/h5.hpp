@@ -73,6 +73,9 @@ class Series {
 
 /// Reads a whole dataset of doubles; dims returned in `dims`.
 std::vector<double> Read(hid_t file, const std::string& path, std::vector<int64_t>* dims = nullptr);
+/// Reads row `row` of a 2D dataset of doubles (its width), or element `row` of a 1D one;
+/// a row out of range throws, naming the dataset and its row count.
+std::vector<double> ReadRow(hid_t file, const std::string& path, int64_t row);
 bool Exists(hid_t file, const std::string& path);
 
 }  // namespace gleb::h5

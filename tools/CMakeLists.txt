@@ -37,3 +37,9 @@ target_link_libraries(gleb_tradeoff PRIVATE gleb_tradeoff_core gleb_damped_sine 
 target_compile_definitions(gleb_tradeoff PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                            GLEB_INPROCESS_EXE="$<TARGET_FILE:gleb_inprocess>")
 add_dependencies(gleb_tradeoff gleb_inprocess)
+# gleb_export: a run as a ParaView time series, written by Debian's VTK (libvtk9-dev).
+add_executable(gleb_export export.cpp)
+gleb_target_defaults(gleb_export)
+target_link_libraries(gleb_export PRIVATE gleb_common CLI11::CLI11 VTK::CommonCore
+                      VTK::CommonDataModel VTK::IOXML)
+vtk_module_autoinit(TARGETS gleb_export MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
