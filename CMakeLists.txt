@@ -44,6 +44,15 @@ add_custom_command(
   DEPENDS ${GLEB_LCM_FILES}
   COMMENT "lcm-gen: C++ message code")
 add_custom_target(gleb_lcmgen DEPENDS ${GLEB_LCM_HEADERS})
+# The .lcm text itself, built into common/wire.cpp (the layouts checked before any decode).
+set(GLEB_LCM_SCHEMA "")
+foreach(f ${GLEB_LCM_FILES})
+  file(READ ${f} _lcm_text)
+  string(APPEND GLEB_LCM_SCHEMA "${_lcm_text}\n")
+endforeach()
+file(CONFIGURE OUTPUT ${GLEB_LCM_OUT}/gleb/lcm_schema.inc
+     CONTENT "R\"gleb_lcm(@GLEB_LCM_SCHEMA@)gleb_lcm\"\n" @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${GLEB_LCM_FILES})
 add_library(gleb_lcmtypes INTERFACE)
 add_dependencies(gleb_lcmtypes gleb_lcmgen)
 target_include_directories(gleb_lcmtypes SYSTEM INTERFACE ${GLEB_LCM_OUT})

@@ -27,9 +27,12 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "common/wire.hpp"
 
 namespace gleb {
 
@@ -84,14 +87,10 @@ class Bus {
   std::shared_ptr<Inbox> Subscribe(const std::vector<std::string>& channels);
   void Publish(const std::string& channel, const uint8_t* data, size_t n);
 
+  /// Encodes and publishes msg; throws (CheckOutgoing) rather than send what no receiver
+  /// would accept, e.g. a NaN: the node that computed it fails, naming the field.
   template <class T>
-  void Publish(const std::string& channel, const T& msg) {
-    std::lock_guard<std::mutex> lk(pub_mu_);
-    const int n = msg.getEncodedSize();
-    if (buf_.size() < static_cast<size_t>(n)) buf_.resize(n);
-    msg.encode(buf_.data(), 0, n);
-    PublishLocked(channel, buf_.data(), static_cast<size_t>(n));
-  }
+  void Publish(const std::string& channel, const T& msg);
   /// The URL as given (with `spin_us` if it had one).
   const std::string& url() const { return url_; }
   /// True for memq:// (delivery in the publishing thread, no LCM).
@@ -120,11 +119,44 @@ class Bus {
   std::thread watchdog_;
 };
 
-/// Decodes an LCM message; false if the bytes do not decode (malformed).
+/// Decodes an LCM message; false if the bytes are not a well-formed T (wire::Check: sizes,
+/// string lengths, finite numbers, exact length), with the reason in `why`. No input makes it
+/// throw or allocate more than the datagram's size implies.
 template <class T>
-bool Decode(const BusMessage& m, T* out) {
-  return out->decode(m.data.data(), 0, static_cast<int>(m.data.size())) ==
-         static_cast<int>(m.data.size());
+bool Decode(const BusMessage& m, T* out, std::string* why = nullptr) {
+  std::string w = wire::Check(T::getTypeName(), T::getHash(), m.data.data(), m.data.size());
+  if (w.empty()) {
+    try {
+      if (out->decode(m.data.data(), 0, static_cast<int>(m.data.size())) ==
+          static_cast<int>(m.data.size()))
+        return true;
+      w = "LCM's decoder refused it";
+    } catch (const std::exception& e) {
+      w = std::string("LCM's decoder threw: ") + e.what();
+    }
+  }
+  if (why) *why = std::move(w);
+  return false;
+}
+
+/// Throws std::runtime_error naming the type, channel and field if the encoded bytes of a T
+/// would be refused by every receiver (wire::Check): nodes check what they send.
+template <class T>
+void CheckOutgoing(const std::string& channel, const uint8_t* data, size_t n) {
+  const std::string w = wire::Check(T::getTypeName(), T::getHash(), data, n);
+  if (!w.empty())
+    throw std::runtime_error("refusing to send a " + std::string(T::getTypeName()) + " on " +
+                             channel + ": " + w);
+}
+
+template <class T>
+void Bus::Publish(const std::string& channel, const T& msg) {
+  std::lock_guard<std::mutex> lk(pub_mu_);
+  const int n = msg.getEncodedSize();
+  if (buf_.size() < static_cast<size_t>(n)) buf_.resize(n);
+  msg.encode(buf_.data(), 0, n);
+  CheckOutgoing<T>(channel, buf_.data(), static_cast<size_t>(n));
+  PublishLocked(channel, buf_.data(), static_cast<size_t>(n));
 }
 
 /// Channel names of a run: "GLEB_<run_id>_<NAME>" (LCM allows 63 characters).

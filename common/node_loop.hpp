@@ -90,6 +90,7 @@ class NodeLoop {
   void Reply(const char* name, const T& msg) {
     std::vector<uint8_t> bytes(static_cast<size_t>(msg.getEncodedSize()));
     msg.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+    CheckOutgoing<T>(Ch(name), bytes.data(), bytes.size());
     if (bus_) bus_->Publish(Ch(name), bytes.data(), bytes.size());
     if (!replies_.empty()) replies_.back().second.emplace_back(Ch(name), std::move(bytes));
   }

@@ -7,8 +7,47 @@
 
 namespace gleb {
 
+namespace {
+/// "GLEB_<run>_BEAM_STATE" -> "BEAM_STATE".
+std::string ShortChannel(const std::string& c) {
+  if (c.rfind("GLEB_", 0) != 0) return c;
+  const size_t u = c.find('_', 5);
+  return u == std::string::npos ? c : c.substr(u + 1);
+}
+/// The reason up to its first ':' (outside quotes), quoted parts as '...'.
+std::string Kind(const std::string& r) {
+  std::string k;
+  bool quoted = false;
+  for (char ch : r) {
+    if (ch == '\'') {
+      k += quoted ? "...'" : "'";
+      quoted = !quoted;
+      continue;
+    }
+    if (quoted) continue;
+    if (ch == ':') break;
+    k += ch;
+  }
+  return k;
+}
+}  // namespace
+
+std::string DropCounter::Summary() const {
+  if (count_ == 0) return "";
+  std::string s = std::to_string(count_) + " dropped:";
+  bool first = true;
+  for (const auto& [key, n] : kinds_) {
+    s += (first ? " " : ", ") + key.first + " " + key.second + " x " + std::to_string(n);
+    first = false;
+  }
+  return s;
+}
+
 void DropCounter::Drop(const std::string& channel, const std::string& reason) {
   ++count_;
+  std::pair<std::string, std::string> key{ShortChannel(channel), Kind(reason)};
+  if (kinds_.size() >= kMaxKinds && !kinds_.count(key)) key = {"*", "other"};
+  ++kinds_[key];
   if (count_ <= 5 || count_ % 1000 == 0)
     Log(node_, "dropped a message on " + channel + ": " + reason + " (" + std::to_string(count_) +
                    " dropped so far)");

@@ -2,6 +2,7 @@
 /// What every node shares: run-id checks with drop counting, logging, the record rule.
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -26,12 +27,21 @@ inline constexpr const char* kContacts = "CONTACTS";
 class DropCounter {
  public:
   explicit DropCounter(std::string node) : node_(std::move(node)) {}
+  /// Counts one dropped message (logged for the first 5 and every 1000th).
   void Drop(const std::string& channel, const std::string& reason);
   int64_t count() const { return count_; }
+  /// Counts by (channel without the run's prefix, kind of reason): the kind is the reason up
+  /// to its first ':' with quoted parts left out ("malformed", "run id '...' is not this
+  /// run's"). At most kMaxKinds pairs; later new ones count under ("*", "other").
+  const std::map<std::pair<std::string, std::string>, int64_t>& by_kind() const { return kinds_; }
+  /// "" if none, else e.g. "3 dropped: STATE malformed x 2, HEADER run id '...' is not ... x 1".
+  std::string Summary() const;
+  static constexpr size_t kMaxKinds = 64;
 
  private:
   std::string node_;
   int64_t count_ = 0;
+  std::map<std::pair<std::string, std::string>, int64_t> kinds_;
 };
 
 /// Decodes a message of this run: nullopt, dropped and counted by `drops` with the reason
@@ -40,8 +50,9 @@ class DropCounter {
 template <class T>
 std::optional<T> DecodeFor(const BusMessage& m, const std::string& run_id, DropCounter* drops) {
   T t;
-  if (!Decode(m, &t)) {
-    if (drops) drops->Drop(m.channel, "malformed");
+  std::string why;
+  if (!Decode(m, &t, &why)) {
+    if (drops) drops->Drop(m.channel, "malformed: " + why);
     return std::nullopt;
   }
   if (t.run_id != run_id) {

@@ -461,7 +461,9 @@ TEST_P(FemConformance, ForeignAndMalformedMessagesAreIgnoredAndCounted) {
 // ---------------------------------------------------------------------------------------------
 // 6. Errors
 
-TEST_P(FemConformance, NonFiniteLoadIsReportedAsErrorAndTheNodeExitsNonZero) {
+TEST_P(FemConformance, NonFiniteLoadIsDroppedAndCountedAndTheNodeGoesOn) {
+  // Anyone on the bus can send a NaN: it must not stop the run (docs/protocol.md, "Malformed
+  // messages"). The node drops it, counts it, and answers the real load of the same step.
   const Scene s = NewScene("confnan");
   NodeUnderTest node(s);
   Driver d(&node, s, rec());
@@ -472,19 +474,21 @@ TEST_P(FemConformance, NonFiniteLoadIsReportedAsErrorAndTheNodeExitsNonZero) {
   d.SendStep(bad, 0);
   contact_load_t l = d.Load(bad);
   l.force[MidspanNode(r.models_before_load.front())] = std::numeric_limits<double>::quiet_NaN();
-  d.SendLoad(l);
-  auto err = d.WaitForStatus(node_status_t::ERROR, kReply);
-  ASSERT_TRUE(err) << "no STATUS ERROR for a NaN in CONTACT_LOAD " << bad;
-  const auto st = DecodeOrDie<node_status_t>(err->raw);
-  EXPECT_EQ(st.node, "fem_node");
-  EXPECT_EQ(st.run_id, s.run_id);
-  EXPECT_TRUE(ContainsNoCase(st.text, "finite") || ContainsNoCase(st.text, "nan"))
-      << "the ERROR does not name the problem: '" << st.text << "'";
-  const auto rc = node.WaitExit(kReply);
-  ASSERT_TRUE(rc) << "the node did not exit after its ERROR";
-  EXPECT_NE(*rc, 0);
-  for (int64_t k : StateSteps(d.history())) EXPECT_LE(k, bad) << "a state from the NaN load";
-  std::printf("[%s] ERROR: %s (exit %d)\n", impl().c_str(), st.text.c_str(), *rc);
+  std::vector<uint8_t> raw(static_cast<size_t>(l.getEncodedSize()));
+  l.encode(raw.data(), 0, static_cast<int>(raw.size()));
+  d.SendRaw(kContactLoad, raw);  // raw: the bus itself refuses to send a NaN
+  EXPECT_FALSE(d.WaitForStatus(node_status_t::ERROR, Millis(300)))
+      << "a NaN from the bus stopped the node";
+  EXPECT_FALSE(d.WaitForState(bad + 1, Millis(1))) << "a state computed from the NaN load";
+  d.SendLoad(bad);
+  ASSERT_TRUE(d.WaitForState(bad + 1, kReply)) << "no state after the real load";
+  ASSERT_TRUE(d.Step(bad + 1)) << "STEP " << bad + 1;
+  d.SendStop(true, "done");
+  auto done = d.WaitForStatus(node_status_t::DONE, kReply);
+  ASSERT_TRUE(done);
+  const auto st = DecodeOrDie<node_status_t>(done->raw);
+  EXPECT_GE(st.dropped, 1) << "the NaN load was not counted";
+  EXPECT_EQ(node.WaitExit(kPrompt), std::optional<int>(0));
 }
 
 TEST_P(FemConformance, HeaderOfAnotherSceneIsReportedAsError) {
