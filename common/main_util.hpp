@@ -7,6 +7,7 @@
 
 #include "common/bus.hpp"
 #include "common/scene.hpp"
+#include "common/stop_signal.hpp"
 
 namespace gleb {
 
@@ -21,6 +22,11 @@ inline int NodeMain(const char* name, int argc, char** argv,
   app.add_option("--url", url, "LCM URL: udpm://...?ttl=0 or memq://");
   bool check = false;
   app.add_flag("--check", check, "validate the scene, print the nodes it needs, and exit");
+  std::string run_id;
+  app.add_option("--run-id", run_id,
+                 "this launch's run id ([A-Za-z0-9]{1,20}; the launcher draws one at random "
+                 "per launch, so that two runs of one scene never share channels); default: "
+                 "from the scene");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -28,6 +34,7 @@ inline int NodeMain(const char* name, int argc, char** argv,
   }
   try {
     Scene s = LoadScene(scene_path);
+    if (!run_id.empty()) s.run_id = CheckedRunId(run_id);
     if (check) {
       std::printf("scene %s: ok, run id %s, %lld steps\nnodes:%s%s%s\noutput: %s\n", s.path.c_str(),
                   s.run_id.c_str(), static_cast<long long>(s.num_steps),
@@ -36,6 +43,7 @@ inline int NodeMain(const char* name, int argc, char** argv,
                   s.needs_logger() ? s.output_file.c_str() : "");
       return 0;
     }
+    InstallStopHandlers();
     Bus bus(url);
     return run(&bus, s);
   } catch (const SceneError& e) {

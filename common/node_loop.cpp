@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <gleb/node_status_t.hpp>
 
+#include "common/stop_signal.hpp"
+
 namespace gleb {
 
 using Clock = std::chrono::steady_clock;
@@ -28,6 +30,11 @@ int NodeLoop::Run() {
     OnStart();
     for (;;) {
       auto m = inbox_->Pop(std::chrono::milliseconds(100));
+      if (const int sig = StopSignal()) {
+        Log("interrupted by signal " + std::to_string(sig) + ": stopping");
+        OnInterrupted();
+        return 128 + sig;
+      }
       OnIdle();
       if (m) {
         OnReceive(*m);

@@ -66,6 +66,9 @@ class NodeLoop {
   virtual void OnIdle() {}
   /// The heartbeat has expired (logged already); Run then returns 3.
   virtual void OnVanished() {}
+  /// SIGINT or SIGTERM arrived (common/stop_signal.hpp; logged already); Run then returns
+  /// 128 + the signal. Default: OnVanished (the logger closes its file, marked incomplete).
+  virtual void OnInterrupted() { OnVanished(); }
   /// The step an ERROR status reports: by default the last step done.
   virtual int64_t StatusStep() const { return done_step_; }
 

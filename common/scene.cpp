@@ -15,6 +15,14 @@
 
 namespace gleb {
 
+std::string CheckedRunId(const std::string& id) {
+  bool ok = !id.empty() && id.size() <= 20;
+  for (char c : id) ok = ok && std::isalnum(static_cast<unsigned char>(c));
+  if (!ok)
+    throw SceneError("run id '" + id + "': allowed are 1 to 20 letters and digits [A-Za-z0-9]");
+  return id;
+}
+
 std::string HashText(const std::string& text) {
   uint64_t h = 1469598103934665603ull;
   for (unsigned char c : text) {

@@ -175,6 +175,8 @@ Scene ParseScene(const std::string& text, const std::string& path,
 Scene LoadScene(const std::string& path, const std::vector<std::string>& overrides);
 /// Disks of a generated layer (deterministic; seeded for random packings).
 std::vector<DiskSpec> GenerateLayer(const LayerSpec& l, double width, double base_y);
+/// `id` if it is a valid run id ([A-Za-z0-9]{1,20}), else throws SceneError naming it.
+std::string CheckedRunId(const std::string& id);
 /// FNV-1a 64-bit hash, hex.
 std::string HashText(const std::string& text);
 

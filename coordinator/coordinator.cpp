@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "common/node_util.hpp"
+#include "common/stop_signal.hpp"
 
 namespace gleb {
 
@@ -73,9 +74,9 @@ class Coordinator {
                    static_cast<long long>(resends_), static_cast<long long>(drops_.count()));
       return 0;
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "[coordinator] error: %s\n", e.what());
+      std::fprintf(stderr, "[coordinator] %s: %s\n", interrupted_ ? "stopping" : "error", e.what());
       Stop(false, e.what());
-      return 1;
+      return interrupted_ ? 128 + interrupted_ : 1;
     }
   }
 
@@ -112,6 +113,11 @@ class Coordinator {
         next = Clock::now() + std::chrono::milliseconds(100);
       }
       auto m = inbox_->Pop(std::chrono::milliseconds(20));
+      if (const int sig = StopSignal()) {
+        interrupted_ = sig;
+        throw std::runtime_error("interrupted by signal " + std::to_string(sig) +
+                                 " before the first step");
+      }
       if (!m || m->channel != Ch(kStatus)) continue;
       const auto st = ReadStatus(*m);
       if (st && st->state == node_status_t::READY) {
@@ -177,9 +183,17 @@ class Coordinator {
     while (done < last) {
       const auto now = Clock::now();
       std::optional<BusMessage> m;
+      // Waits of at most 100 ms: a stop signal is seen within that (common/stop_signal.hpp).
       if (now < deadline)
-        m = inbox_->Pop(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now) +
-                        std::chrono::milliseconds(1));
+        m = inbox_->Pop(
+            std::min(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now) +
+                         std::chrono::milliseconds(1),
+                     std::chrono::milliseconds(100)));
+      if (const int sig = StopSignal()) {
+        interrupted_ = sig;
+        throw std::runtime_error("interrupted by signal " + std::to_string(sig) +
+                                 " at t = " + std::to_string(s_.time(done + 1)) + " s");
+      }
       if (!m) {
         if (Clock::now() < deadline) continue;
         if (++attempt >= s_.max_tries) throw Silent(done + 1, reports[done + 1]);
@@ -251,7 +265,11 @@ class Coordinator {
     c.ok = ok ? 1 : 0;
     c.reason = reason;
     std::set<std::string> done;
-    const auto deadline = Clock::now() + std::chrono::milliseconds(s_.timeout_ms) * s_.max_tries;
+    // Interrupted, the nodes got the signal too (Ctrl-C reaches the process group; the
+    // launcher signals each): wait for their DONE briefly, the run must end within 1 s.
+    const auto deadline =
+        Clock::now() + (interrupted_ ? std::chrono::milliseconds(300)
+                                     : std::chrono::milliseconds(s_.timeout_ms) * s_.max_tries);
     while (done.size() < nodes_.size() && Clock::now() < deadline) {
       bus_->Publish(Ch(kStep), c);
       const auto until = Clock::now() + std::chrono::milliseconds(std::min(s_.timeout_ms, 200));
@@ -272,6 +290,7 @@ class Coordinator {
       if (!done.count(n)) Log(kNode, "no DONE from " + n + " after STOP");
   }
 
+  int interrupted_ = 0;  ///< the stop signal that ended the steps (0: none)
   Bus* bus_;
   const Scene& s_;
   CoordinatorOptions opt_;

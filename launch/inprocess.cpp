@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "common/stop_signal.hpp"
+
 int main(int argc, char** argv) {
   CLI::App app{"gleb_inprocess: run a scene with all nodes as threads on memq://"};
   std::string scene_path;
@@ -24,6 +26,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const gleb::Scene s = gleb::LoadScene(scene_path, overrides);
+    gleb::InstallStopHandlers();
     gleb::Bus bus("memq://");
     if (spin_us >= 0) bus.SetSpin(std::chrono::microseconds(spin_us));
     return gleb::RunInProcess(&bus, s, !quiet);

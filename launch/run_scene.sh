@@ -16,6 +16,12 @@
 #                       default: the bus's, common/bus.hpp); adds spin_us=N to the URL
 #     --quiet           no progress lines
 set -uo pipefail
+# Ctrl-C must stop a run even when our parent ignores SIGINT (a non-interactive shell does so
+# for its background jobs, and bash cannot trap a signal ignored on entry): restore the
+# default dispositions once, then the traps below hold.
+if [ -z "${GLEB_SIGNALS_RESET:-}" ]; then
+  exec env --default-signal=INT,TERM GLEB_SIGNALS_RESET=1 bash "$0" "$@"
+fi
 here=$(cd "$(dirname "$0")/.." && pwd)
 build="$here/build"; inprocess=0; netns=1; record=""; quiet=0; spin=
 url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
@@ -71,33 +77,74 @@ if [ $netns -eq 1 ] && [ -z "${GLEB_IN_NETNS:-}" ]; then
 fi
 
 declare -A pid
-cleanup() {
+# Every process of the run, the coordinator included. Stopping: SIGTERM to all (each node and
+# the coordinator stop within ~0.1 s, the logger closing its file marked incomplete), then
+# SIGKILL to whatever is left after 1 s.
+stop_all() {
   for n in "${!pid[@]}"; do kill -TERM "${pid[$n]}" 2>/dev/null; done
-  sleep 0.2
+  for _ in $(seq 1 20); do
+    alive=0
+    for n in "${!pid[@]}"; do kill -0 "${pid[$n]}" 2>/dev/null && alive=1; done
+    [ $alive -eq 0 ] && break
+    sleep 0.05
+  done
   for n in "${!pid[@]}"; do kill -KILL "${pid[$n]}" 2>/dev/null; done
+  wait 2>/dev/null
 }
-trap 'echo "run_scene: interrupted, stopping the nodes" >&2; cleanup; exit 130' INT TERM
+trap 'echo "run_scene: interrupted, stopping the nodes" >&2; stop_all; exit 130' INT TERM
+
+# A run id of this launch only: two runs of one scene on one bus never share channels.
+rid=$(od -An -N6 -tx1 /dev/urandom | tr -d ' \n')
+id=(--run-id "$rid")
 
 if [ -n "$record" ]; then
   lcm-logger --lcm-url="$url" -f "$record" -q >/dev/null 2>&1 &
   pid[lcm-logger]=$!
 fi
 for n in $nodes; do
-  "$(bin "$n")" --scene "$scene" --url "$url" &
+  "$(bin "$n")" --scene "$scene" --url "$url" "${id[@]}" &
   pid[$n]=$!
 done
 if [ $quiet -eq 1 ]; then
-  "$(bin coordinator)" --scene "$scene" --url "$url" 2> >(grep -v '^\[coordinator\] t = ' >&2) &
+  "$(bin coordinator)" --scene "$scene" --url "$url" "${id[@]}" 2> >(grep -v '^\[coordinator\] t = ' >&2) &
 else
-  "$(bin coordinator)" --scene "$scene" --url "$url" &
+  "$(bin coordinator)" --scene "$scene" --url "$url" "${id[@]}" &
 fi
 cpid=$!
+pid[coordinator]=$cpid
+
+# Watch every node while the coordinator runs: one that dies (killed, crashed, exit != 0) is
+# named at once (within 0.1 s), and the run is stopped; the coordinator would only notice
+# after its retries. A node that ends normally (after STOP) just leaves the watch.
+fail=""
+watch=" $nodes "
+while kill -0 "$cpid" 2>/dev/null && [ -z "$fail" ]; do
+  for n in $watch; do
+    p=${pid[$n]}
+    kill -0 "$p" 2>/dev/null && continue
+    wait "$p"; r=$?
+    unset "pid[$n]"; watch=${watch/ $n / }
+    if [ $r -ge 128 ]; then fail="$fail $n(killed by signal $((r - 128)))";
+    elif [ $r -ne 0 ]; then fail="$fail $n(exit $r)"; fi
+  done
+  [ -z "$fail" ] && sleep 0.1
+done
+if [ -n "$fail" ]; then
+  echo "run_scene: FAILED:$fail while the coordinator ran; stopping the run" >&2
+  # A node that reported its own ERROR (exit 1): let the coordinator print it and stop the
+  # others (0.5 s at most); a killed or crashed node: stop everything now.
+  case "$fail" in *"(exit "*) for _ in 1 2 3 4 5; do kill -0 "$cpid" 2>/dev/null || break; sleep 0.1; done ;; esac
+  stop_all
+  exit 1
+fi
 wait $cpid; crc=$?
+unset "pid[coordinator]"
 
 # Every node ends when the coordinator stops it, or by its heartbeat timeout when the
-# coordinator has gone: bounded waits, then nothing is left running.
-fail=""
-for n in $nodes; do
+# coordinator has gone: bounded waits, then nothing is left running. After a failed
+# coordinator the nodes are stopped at once.
+[ $crc -ne 0 ] && for n in $watch; do kill -TERM "${pid[$n]}" 2>/dev/null; done
+for n in $watch; do
   p=${pid[$n]}
   for _ in $(seq 1 150); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
   if kill -0 "$p" 2>/dev/null; then
@@ -106,7 +153,8 @@ for n in $nodes; do
     continue
   fi
   wait "$p"; r=$?
-  if [ $r -ge 128 ]; then fail="$fail $n(killed by signal $((r - 128)))";
+  if [ $crc -ne 0 ] && { [ $r -eq 143 ] || [ $r -eq 1 ]; }; then :;  # stopped with the run
+  elif [ $r -ge 128 ]; then fail="$fail $n(killed by signal $((r - 128)))";
   elif [ $r -ne 0 ]; then fail="$fail $n(exit $r)"; fi
   unset "pid[$n]"
 done

@@ -340,21 +340,26 @@ TEST_P(KillUnderHorizon, KillingFemNodeFailsTheLaunchNamingIt) {
                                     {"max_tries = 8", "max_tries = 5"},
                                     // one DEM step per window: the run lasts well beyond the kill
                                     {"window = 1e-4", "window = 2e-5"}});
-  const auto t0 = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point killed;
   std::thread killer([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+    killed = std::chrono::steady_clock::now();
     Shell("pkill -9 -f 'fem_node --scene " + sc + "'");
   });
   ShellRun r = Shell(Launch() + sc);
   killer.join();
-  const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("launch returned %d after %.1f s:\n%s\n", r.rc, el,
+  const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  std::printf("launch returned %d %.2f s after the kill:\n%s\n", r.rc, el,
               r.out.substr(r.out.size() > 600 ? r.out.size() - 600 : 0).c_str());
   EXPECT_NE(r.rc, 0);
-  EXPECT_NE(r.out.find("fem_node did not report step"), std::string::npos);
-  EXPECT_NE(r.out.find("fem_node(killed by signal 9)"), std::string::npos);
-  // Timeout 200 ms x 5 tries after the kill, plus the nodes' exits: well under 15 s.
-  EXPECT_LT(el, 2.5 + 15);
+  // The launcher watches every node: the killed one is named, and only it (issue 15: within
+  // 2 s; the coordinator's own verdict would take timeout x tries).
+  const size_t at = r.out.find("run_scene: FAILED:");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const std::string verdict = r.out.substr(at, r.out.find('\n', at) - at);
+  EXPECT_NE(verdict.find("fem_node(killed by signal 9)"), std::string::npos) << verdict;
+  EXPECT_EQ(verdict.find("dem_node"), std::string::npos) << verdict;
+  EXPECT_LT(el, 2.0);
   EXPECT_NE(Shell("pgrep -f '[s]cene " + sc + "'").rc, 0) << "orphan processes left";
 }
 
@@ -366,11 +371,15 @@ TEST(CoSimulation, NodesExitWhenTheCoordinatorVanishes) {
                                     {"max_tries = 8", "max_tries = 5"},
                                     // one DEM step per window: the run lasts well beyond the kill
                                     {"window = 1e-4", "window = 2e-5"}});
+  // The launcher and the coordinator die together (kill -9): nobody stops the nodes, they
+  // must notice by the heartbeat and end by themselves. (With the launcher alive, it stops
+  // them at once: KillingFemNodeFailsTheLaunchNamingIt.)
   std::thread killer([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(2500));
-    Shell("pkill -9 -f 'coordinator --scene " + sc + "'");
+    Shell("pkill -9 -f '[r]un_scene.sh.* " + sc + "'; pkill -9 -f '[c]oordinator --scene " + sc +
+          "'");
   });
-  ShellRun r = Shell(Launch() + sc);
+  ShellRun r = Shell(Launch() + sc);  // returns when the last node has closed its output
   killer.join();
   EXPECT_NE(r.rc, 0);
   EXPECT_NE(r.out.find("it has vanished"), std::string::npos) << r.out;
@@ -412,7 +421,7 @@ TEST(CoSimulation, KilledLoggerLeavesAReadableFileAndFailsTheRun) {
   ShellRun r = Shell(Launch() + sc);
   killer.join();
   EXPECT_NE(r.rc, 0);
-  EXPECT_NE(r.out.find("logger_node did not report step"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("FAILED: logger_node(killed by signal 9)"), std::string::npos) << r.out;
   // Flushed at least every 0.5 s: the file opens and holds the first second of wall time.
   auto f = h5::File::Open(LoadScene(sc).output_file);
   std::vector<double> t = h5::Read(f.id(), "/beam/time");
