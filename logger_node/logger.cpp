@@ -125,7 +125,25 @@ class LoggerNode : public NodeLoop {
     if (wrote_.count(0)) Status(node_status_t::READY, -1, "");
   }
 
-  void OnStep(const step_cmd_t&) override {}  // a heartbeat: the logger follows the states
+  // A heartbeat: the logger follows the states, up to the steps the coordinator has issued.
+  void OnStep(const step_cmd_t& c) override { issued_ = std::max({issued_, c.step, c.horizon}); }
+
+  /// True if state k may be recorded: within the run and within what the coordinator has
+  /// issued (the state at t_{s+1} of a granted step s); else dropped and counted, so a forged
+  /// or stale message can neither add a row nor hold memory.
+  bool Admissible(const BusMessage& m, int64_t k) {
+    if (k < 0 || k > s_.num_steps) {
+      Drop(m, "step " + std::to_string(k) + " outside the run (0.." + std::to_string(s_.num_steps) +
+                  ")");
+      return false;
+    }
+    if (k > issued_ + 1 && k > 0) {
+      Drop(m, "step " + std::to_string(k) + " beyond the steps the coordinator has issued (" +
+                  std::to_string(issued_) + ")");
+      return false;
+    }
+    return true;
+  }
 
   int OnStop(const step_cmd_t& c) override {
     Finish(c.ok != 0);
@@ -140,7 +158,7 @@ class LoggerNode : public NodeLoop {
       auto b = std::make_shared<beam_state_t>(std::move(*decoded));
       if (b->num_nodes != s_.beam.elements + 1 || static_cast<int>(b->w.size()) != b->num_nodes)
         return Drop(m, "inconsistent array sizes");
-      if (!IsRecordStep(s_, b->step)) return;
+      if (!Admissible(m, b->step) || !IsRecordStep(s_, b->step)) return;
       if (wrote_.count(b->step)) {  // a re-send: confirm again (the CONFIRM may be lost)
         Status(node_status_t::CONFIRM, b->step, "");
         return;
@@ -154,6 +172,7 @@ class LoggerNode : public NodeLoop {
       if (d->num_disks != static_cast<int>(s_.dem.disks.size()) ||
           static_cast<int>(d->x.size()) != d->num_disks)
         return Drop(m, "inconsistent array sizes");
+      if (!Admissible(m, d->step) || !IsRecordStep(s_, d->step)) return;
       if (wrote_.count(d->step)) {
         Status(node_status_t::CONFIRM, d->step, "");
         return;
@@ -165,6 +184,7 @@ class LoggerNode : public NodeLoop {
       if (!decoded) return;
       auto c = std::make_shared<contact_snapshot_t>(std::move(*decoded));
       if (static_cast<int>(c->fn.size()) != c->num_contacts) return Drop(m, "bad sizes");
+      if (!Admissible(m, c->step)) return;
       if (wrote_.count(c->step) || !s_.IsSnapshotStep(c->step)) return;
       snaps_[c->step] = c;
       TryWrite(c->step);
@@ -464,6 +484,7 @@ class LoggerNode : public NodeLoop {
   int64_t events_ = 0;
   std::set<int64_t> wrote_;
   int64_t last_k_ = -1;
+  int64_t issued_ = -1;  ///< the last step the coordinator has granted (its STEPs)
   std::optional<double> first_liftoff_;
   std::string summary_;
   Clock::time_point last_flush_ = Clock::now();

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <gleb/beam_state_t.hpp>
 #include <gleb/step_cmd_t.hpp>
 #include <map>
 #include <sstream>
@@ -348,7 +349,8 @@ TEST_P(KillUnderHorizon, KillingFemNodeFailsTheLaunchNamingIt) {
   });
   ShellRun r = Shell(Launch() + sc);
   killer.join();
-  const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  const double el =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
   std::printf("launch returned %d %.2f s after the kill:\n%s\n", r.rc, el,
               r.out.substr(r.out.size() > 600 ? r.out.size() - 600 : 0).c_str());
   EXPECT_NE(r.rc, 0);
@@ -386,6 +388,85 @@ TEST(CoSimulation, NodesExitWhenTheCoordinatorVanishes) {
   EXPECT_NE(Shell("pgrep -f '[s]cene " + sc + "'").rc, 0) << "orphan processes left";
   // The logger closed its file: readable, and marked incomplete.
   EXPECT_EQ(Attr(LoadScene(sc).output_file, "complete"), 0.0);
+}
+
+// Issue 15: forged states of this very run (its run id, valid layout and sizes) at steps
+// outside the run or beyond what the coordinator has issued add no row and change nothing:
+// the file equals a clean run's bitwise, is complete, and counts them as dropped. (A forged
+// state at the very next recorded step would still be taken: only authenticating the
+// senders closes that.)
+TEST(CoSimulation, ForgedStatesBeyondTheIssuedStepsAreDroppedNotRecorded) {
+  // Without the logger's confirmations (output.confirm = false) the logger writes whatever
+  // arrives complete and in order: the path a forged row could take.
+  const std::vector<std::pair<std::string, std::string>> e = {
+      {"duration = 1.0", "duration = 0.02"},
+      {"interval = 2e-4", "interval = 2e-4\nconfirm = false"}};
+  const std::string clean = SceneCopy("validation_soft", "forge_clean", e);
+  const std::string forged = SceneCopy("validation_soft", "forge_clean2", e);
+  const Scene a = LoadScene(clean);
+  Scene b = LoadScene(forged);
+  b.run_id = a.run_id;  // the same channels, as a forger would use
+  {
+    Bus bus("memq://");
+    ASSERT_EQ(RunInProcess(&bus, a, false), 0);
+  }
+  Bus bus("memq://");
+  std::atomic<bool> running{true};
+  int sent = 0;
+  std::thread forger([&] {
+    beam_state_t f;
+    f.run_id = b.run_id;
+    f.num_nodes = b.beam.elements + 1;
+    f.w.assign(f.num_nodes, 1.0);
+    f.theta = f.w_dot = f.theta_dot = f.w;
+    f.kinetic_energy = f.potential_energy = f.load_work = 0;
+    f.num_pred = 0;
+    const int64_t steps[] = {b.num_steps + 1000, b.num_steps + b.record_every, 1000000, -5,
+                             b.num_steps * 10};
+    for (int i = 0; i < 400 && running; ++i) {  // bounded: 400 messages, 1 ms apart
+      f.step = steps[i % 5];
+      bus.Publish(Channel(b.run_id, "BEAM_STATE"), f);
+      ++sent;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  });
+  const int rc = RunInProcess(&bus, b, false);
+  running = false;
+  forger.join();
+  ASSERT_EQ(rc, 0);
+  ASSERT_GT(sent, 10);
+  const auto da = Datasets(a.output_file), db = Datasets(b.output_file);
+  for (const auto& [k, v] : da) EXPECT_TRUE(db.count(k) && db.at(k) == v) << k;
+  const auto& steps = db.at("/beam/step");
+  for (size_t i = 1; i < steps.size(); ++i) ASSERT_LT(steps[i - 1], steps[i]);
+  EXPECT_LE(steps.back(), static_cast<double>(b.num_steps));
+  EXPECT_EQ(Attr(b.output_file, "complete"), 1.0);
+  EXPECT_GT(Attr(b.output_file, "messages_dropped"), 0.0);
+}
+
+// Issue 15: two launches of the same scene name on one bus (one network namespace, both with
+// --no-netns) used to share channels, and the second killed the first ("the coordinator runs
+// scene ..., this node loaded ..."). With a run id per launch both finish, bitwise alike.
+TEST(CoSimulation, TwoLaunchesOfOneSceneOnOneBusDoNotDisturbEachOther) {
+  const std::string a =
+      SceneCopy("validation_balanced", "twin", {{"duration = 1.0", "duration = 0.2"}});
+  // Same name, same physics, another output file (so another scene hash).
+  std::string tb = ReadTextFile(a);
+  tb = Replace(tb, "twin.h5", "twin_b.h5");
+  const std::string b = a.substr(0, a.size() - 5) + "_b.toml";
+  std::ofstream(b) << tb;
+  const std::string l = Launch() + "--no-netns ";
+  const ShellRun r = Shell(
+      "unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && "
+      "{ " +
+      l + a + " > " + a + ".out 2>&1; echo $? > " + a + ".rc; } & " + "{ " + l + b + " > " + b +
+      ".out 2>&1; echo $? > " + b + ".rc; } & wait'");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  for (const std::string& p : {a, b})
+    EXPECT_EQ(ReadTextFile(p + ".rc"), "0\n") << ReadTextFile(p + ".out");
+  const auto da = Datasets(LoadScene(a).output_file), db = Datasets(LoadScene(b).output_file);
+  ASSERT_FALSE(da.empty());
+  for (const auto& [k, v] : da) EXPECT_TRUE(db.count(k) && db.at(k) == v) << k;
 }
 
 TEST(CoSimulation, WithoutLoggerConfirmationLostStatesAreRecordedAsGaps) {
