@@ -46,9 +46,9 @@ run() {  # $1 = build, $2 = udpm|inproc, $3 = spin or "" (none) -> us per window
   local o sp=()
   [ -n "$3" ] && [ "$3" != - ] && sp=(--spin-us "$3")
   if [ "$2" = inproc ]; then
-    o=$("$1/launch/gleb_inprocess" --quiet "${sp[@]}" "$tmp/layer.toml" 2>&1)
+    o=$("$1/launch/gleb_inprocess" --quiet --overwrite "${sp[@]}" "$tmp/layer.toml" 2>&1)
   else
-    o=$("$here/launch/run_scene.sh" --quiet --build "$1" "${sp[@]}" "$tmp/layer.toml" 2>&1)
+    o=$("$here/launch/run_scene.sh" --quiet --overwrite --build "$1" "${sp[@]}" "$tmp/layer.toml" 2>&1)
   fi
   local v; v=$(echo "$o" | per_window)
   echo "${v:-fail}"

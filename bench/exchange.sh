@@ -16,8 +16,8 @@ sed -e "s#out/validation_balanced.h5#$tmp/full.h5#" \
 per_step() { sed -n 's/.*s wall, \([0-9.]*\) us per coupling step.*/\1/p'; }
 wall() { sed -n 's/.*steps in \([0-9.]*\) s wall.*/\1/p'; }
 run() {  # $1 = udpm|memq, $2 = scene
-  if [ "$1" = memq ]; then "$build/launch/gleb_inprocess" --quiet "$2" 2>&1
-  else "$here/launch/run_scene.sh" --quiet --build "$build" "$2" 2>&1; fi
+  if [ "$1" = memq ]; then "$build/launch/gleb_inprocess" --quiet --overwrite "$2" 2>&1
+  else "$here/launch/run_scene.sh" --quiet --overwrite --build "$build" "$2" 2>&1; fi
 }
 printf '%-6s %-34s %12s %12s\n' bus what "us/step" "wall s"
 for bus in memq udpm; do

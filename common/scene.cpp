@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <optional>
@@ -14,6 +15,12 @@
 #include "common/contact_keywords.hpp"
 
 namespace gleb {
+
+std::string PartialOutputPath(const std::string& file) {
+  const std::filesystem::path p(file);
+  if (!p.has_extension()) return file + ".partial";
+  return (p.parent_path() / (p.stem().string() + ".partial" + p.extension().string())).string();
+}
 
 std::string CheckedRunId(const std::string& id) {
   bool ok = !id.empty() && id.size() <= 20;

@@ -175,6 +175,11 @@ Scene ParseScene(const std::string& text, const std::string& path,
 Scene LoadScene(const std::string& path, const std::vector<std::string>& overrides);
 /// Disks of a generated layer (deterministic; seeded for random packings).
 std::vector<DiskSpec> GenerateLayer(const LayerSpec& l, double width, double base_y);
+/// Where the logger writes a run's output while it runs: "dir/stem.partial.h5" for
+/// "dir/stem.h5" (".partial" appended without an extension). Renamed to the output file only
+/// when the run ends normally, so a failed run never destroys a previous result
+/// (docs/hdf5_layout.md, "Partial files").
+std::string PartialOutputPath(const std::string& file);
 /// `id` if it is a valid run id ([A-Za-z0-9]{1,20}), else throws SceneError naming it.
 std::string CheckedRunId(const std::string& id);
 /// FNV-1a 64-bit hash, hex.

@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,10 @@ int main(int argc, char** argv) {
                  "spin of every wait before it blocks, in microseconds (0: off; default: the "
                  "bus's, see common/bus.hpp)");
   app.add_flag("--quiet", quiet, "no progress lines");
+  bool overwrite = false;
+  app.add_flag("--overwrite", overwrite,
+               "replace an existing output file (else the run is refused); the run writes "
+               "to its .partial.h5 and renames it only at a normal end");
   app.add_option("--set", overrides,
                  "key=value override of the scene, validated like the file (repeatable), e.g. "
                  "--set coupling.window=1e-5 --set dem.integrator=velocity-verlet")
@@ -26,6 +31,13 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const gleb::Scene s = gleb::LoadScene(scene_path, overrides);
+    if (s.output && !overwrite && std::filesystem::exists(s.output_file)) {
+      std::fprintf(stderr,
+                   "[gleb_inprocess] %s exists (a previous result): pass --overwrite to replace "
+                   "it, or set output.file\n",
+                   s.output_file.c_str());
+      return 2;
+    }
     gleb::InstallStopHandlers();
     gleb::Bus bus("memq://");
     if (spin_us >= 0) bus.SetSpin(std::chrono::microseconds(spin_us));

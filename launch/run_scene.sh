@@ -15,6 +15,8 @@
 #     --spin-us N       spin of every bus wait before it blocks, in microseconds (0: off;
 #                       default: the bus's, common/bus.hpp); adds spin_us=N to the URL
 #     --quiet           no progress lines
+#     --overwrite       replace an existing output file (else the run is refused); the run
+#                       writes to FILE's .partial.h5 and renames it only at a normal end
 set -uo pipefail
 # Ctrl-C must stop a run even when our parent ignores SIGINT (a non-interactive shell does so
 # for its background jobs, and bash cannot trap a signal ignored on entry): restore the
@@ -23,7 +25,7 @@ if [ -z "${GLEB_SIGNALS_RESET:-}" ]; then
   exec env --default-signal=INT,TERM GLEB_SIGNALS_RESET=1 bash "$0" "$@"
 fi
 here=$(cd "$(dirname "$0")/.." && pwd)
-build="$here/build"; inprocess=0; netns=1; record=""; quiet=0; spin=
+build="$here/build"; inprocess=0; netns=1; record=""; quiet=0; spin=; overwrite=0
 url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
 args=("$@")
 while [ $# -gt 0 ]; do
@@ -35,7 +37,8 @@ while [ $# -gt 0 ]; do
     --url) url="$2"; shift ;;
     --spin-us) spin="$2"; shift ;;
     --quiet) quiet=1 ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    --overwrite) overwrite=1 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     -*) echo "run_scene: unknown option $1" >&2; exit 2 ;;
     *) scene="$1" ;;
   esac
@@ -56,6 +59,13 @@ bin() { for d in "$build/$1" "$build/launch" "$build/tools"; do [ -x "$d/$1" ] &
 check=$("$(bin coordinator)" --scene "$scene" --check) || exit 2
 nodes=$(echo "$check" | sed -n 's/^nodes: //p')
 output=$(echo "$check" | sed -n 's/^output: //p')
+if [ -n "$output" ] && [ -e "$output" ]; then
+  if [ $overwrite -eq 0 ]; then
+    echo "run_scene: $output exists (a previous result): pass --overwrite to replace it, or set output.file" >&2
+    exit 2
+  fi
+  [ -z "${GLEB_IN_NETNS:-}" ] && echo "run_scene: --overwrite: $output will be replaced if this run ends normally" >&2
+fi
 
 summary() {
   if [ -n "$output" ] && [ -f "$output" ]; then "$(bin gleb_summary)" "$output"; fi
@@ -64,6 +74,7 @@ summary() {
 if [ $inprocess -eq 1 ]; then
   q=(); [ $quiet -eq 1 ] && q=(--quiet)
   [ -n "$spin" ] && q+=(--spin-us "$spin")
+  q+=(--overwrite)  # checked above
   "$(bin gleb_inprocess)" "${q[@]}" "$scene"; rc=$?
   [ $rc -eq 0 ] && summary
   exit $rc

@@ -194,7 +194,9 @@ class LoggerNode : public NodeLoop {
   void Open() {
     std::filesystem::path p(s_.output_file);
     if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-    file_.emplace(h5::File::Create(s_.output_file));
+    // Written under a temporary name, renamed at a normal end (Finish): a failed or killed
+    // run leaves its partial file beside any previous result, never over it.
+    file_.emplace(h5::File::Create(partial_));
     const hid_t f = file_->id();
     h5::WriteAttr(f, "/", "run_id", s_.run_id);
     h5::WriteAttr(f, "/", "scene_text", s_.text);
@@ -455,8 +457,20 @@ class LoggerNode : public NodeLoop {
       file_->Close();
       file_.reset();
     });
+    std::string where = partial_;
+    if (ok) {
+      std::error_code rn;
+      std::filesystem::rename(partial_, s_.output_file, rn);
+      if (rn)
+        throw std::runtime_error("cannot rename " + partial_ + " to " + s_.output_file + ": " +
+                                 rn.message());
+      where = s_.output_file;
+    } else {
+      Log("the run did not end normally: its output stays in " + partial_ +
+          " (marked incomplete); " + s_.output_file + " is untouched");
+    }
     std::error_code ec;
-    const auto bytes = std::filesystem::file_size(s_.output_file, ec);
+    const auto bytes = std::filesystem::file_size(where, ec);
     char size[64];
     std::snprintf(size, sizeof size, "%.1f MB", ec ? -1.0 : static_cast<double>(bytes) / 1e6);
     const double wall = std::chrono::duration<double>(timer_.wall).count();
@@ -467,10 +481,11 @@ class LoggerNode : public NodeLoop {
                   timer_.cpu, wall, timer_.cpu * per, wall * per);
     summary_ = "wrote " + std::to_string(wrote_.size()) + " states" +
                (s_.needs_dem() ? " (" + std::to_string(disk_rows_) + " with the disks)" : "") +
-               " to " + s_.output_file + ", " + size + ", " + std::to_string(gaps.size()) +
-               " gaps; " + timing;  // (the coordinator prints it)
+               " to " + where + ", " + size + ", " + std::to_string(gaps.size()) + " gaps; " +
+               timing;  // (the coordinator prints it)
   }
 
+  std::string partial_ = PartialOutputPath(s_.output_file);
   std::optional<h5::File> file_;
   std::map<std::string, h5::Series> series_;
   std::map<int64_t, std::shared_ptr<beam_state_t>> beam_;

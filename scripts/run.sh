@@ -8,4 +8,5 @@ bash scripts/setup.sh
 bash scripts/build.sh
 scene=scenes/validation_balanced.toml
 if [ $# -gt 0 ] && [ "${1#-}" = "$1" ]; then scene="$1"; shift; fi
-exec launch/run_scene.sh "$@" "$scene"
+# The main job may be run again: it replaces its own previous result (and says so).
+exec launch/run_scene.sh --overwrite "$@" "$scene"

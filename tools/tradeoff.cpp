@@ -288,7 +288,7 @@ int main(int argc, char** argv) {
       rows.push_back(r);
       continue;
     }
-    std::vector<std::string> args = {runner, scene_path, "--quiet"};
+    std::vector<std::string> args = {runner, scene_path, "--quiet", "--overwrite"};
     for (const auto& o : ov) args.push_back("--set=" + o);
     const std::string err = out_dir + "/run_" + std::to_string(i) + ".err";
     const std::string log = out_dir + "/run_" + std::to_string(i) + ".out";

@@ -386,8 +386,10 @@ TEST(CoSimulation, NodesExitWhenTheCoordinatorVanishes) {
   EXPECT_NE(r.rc, 0);
   EXPECT_NE(r.out.find("it has vanished"), std::string::npos) << r.out;
   EXPECT_NE(Shell("pgrep -f '[s]cene " + sc + "'").rc, 0) << "orphan processes left";
-  // The logger closed its file: readable, and marked incomplete.
-  EXPECT_EQ(Attr(LoadScene(sc).output_file, "complete"), 0.0);
+  // The logger closed its file: readable, marked incomplete, and left under its partial name
+  // (only a normal end renames it to output.file).
+  EXPECT_EQ(Attr(PartialOutputPath(LoadScene(sc).output_file), "complete"), 0.0);
+  EXPECT_FALSE(fs::exists(LoadScene(sc).output_file));
 }
 
 // Issue 15: forged states of this very run (its run id, valid layout and sizes) at steps
@@ -469,6 +471,37 @@ TEST(CoSimulation, TwoLaunchesOfOneSceneOnOneBusDoNotDisturbEachOther) {
   for (const auto& [k, v] : da) EXPECT_TRUE(db.count(k) && db.at(k) == v) << k;
 }
 
+// Issue 15: an existing output file is never replaced silently: the launch is refused
+// without --overwrite; with it, a run that fails (a node killed) leaves the previous file
+// as it was and its own output under the partial name; a run that ends normally replaces it.
+TEST(CoSimulation, AnExistingOutputIsRefusedAndOnlyANormalEndReplacesIt) {
+  const std::string sc =
+      SceneCopy("validation_balanced", "keep", {{"window = 1e-4", "window = 2e-5"}});
+  const std::string out = LoadScene(sc).output_file;
+  { std::ofstream(out) << "a previous result"; }
+  ShellRun r = Shell(Launch() + sc);
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.out.find(out + " exists (a previous result)"), std::string::npos) << r.out;
+  EXPECT_EQ(ReadTextFile(out), "a previous result");
+
+  std::thread killer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+    Shell("pkill -9 -f '[d]em_node --scene " + sc + "'");
+  });
+  r = Shell(Launch() + "--overwrite " + sc);
+  killer.join();
+  EXPECT_NE(r.rc, 0);
+  EXPECT_EQ(ReadTextFile(out), "a previous result") << "a failed run replaced the result";
+  EXPECT_EQ(Attr(PartialOutputPath(out), "complete"), 0.0);
+
+  const std::string short_sc =
+      SceneCopy("validation_balanced", "keep", {{"duration = 1.0", "duration = 0.05"}});
+  r = Shell(Launch() + "--overwrite " + short_sc);
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_EQ(Attr(out, "complete"), 1.0);
+  EXPECT_FALSE(fs::exists(PartialOutputPath(out)));
+}
+
 TEST(CoSimulation, WithoutLoggerConfirmationLostStatesAreRecordedAsGaps) {
   const std::string sc = SceneCopy("validation_balanced", "gaps",
                                    {{"duration = 1.0", "duration = 0.02"},
@@ -504,7 +537,7 @@ TEST(CoSimulation, KilledLoggerLeavesAReadableFileAndFailsTheRun) {
   EXPECT_NE(r.rc, 0);
   EXPECT_NE(r.out.find("FAILED: logger_node(killed by signal 9)"), std::string::npos) << r.out;
   // Flushed at least every 0.5 s: the file opens and holds the first second of wall time.
-  auto f = h5::File::Open(LoadScene(sc).output_file);
+  auto f = h5::File::Open(PartialOutputPath(LoadScene(sc).output_file));
   std::vector<double> t = h5::Read(f.id(), "/beam/time");
   std::printf("killed logger's file: %zu rows readable, up to t = %g s\n", t.size(),
               t.empty() ? 0.0 : t.back());
