@@ -170,6 +170,12 @@ class Tab {
 };
 
 constexpr double kInf = 1e308;
+// Stated bounds of physically meaningful input (a value outside is refused at --check):
+// moduli from a soft gel to above diamond's, speeds beyond any granular flow, positions
+// within kFar domain widths of the walls.
+constexpr double kMinModulus = 1e3, kMaxModulus = 1e13;  // Pa
+constexpr double kMaxSpeed = 1e3;                        // m/s
+constexpr double kFar = 100;
 
 const toml::table& SubTable(Tab& parent, const std::string& key, const std::string& file,
                             bool required) {
@@ -201,6 +207,9 @@ LoadSpec ReadLoad(const toml::table& t, const std::string& name, const std::stri
       if (!pa || pa->size() != 2 || !(*pa)[0].value<double>() || !(*pa)[1].value<double>())
         r.Fail("envelope", "must be an array of [time, amplitude] pairs of numbers");
       double tt = *(*pa)[0].value<double>(), aa = *(*pa)[1].value<double>();
+      if (!std::isfinite(tt) || !std::isfinite(aa))
+        r.Fail("envelope",
+               "holds [" + Fmt(tt) + ", " + Fmt(aa) + "]: times and amplitudes must be finite");
       if (tt <= last_t) r.Fail("envelope", "times must increase strictly (at t = " + Fmt(tt) + ")");
       last_t = tt;
       l.envelope.emplace_back(tt, aa);
@@ -268,6 +277,15 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
     s.energy_guard = r.Bool("energy_guard", true);
     r.Done();
     double n = s.duration / s.window;
+    // An absurd step count is refused with what it would cost: at 30 us per window (the
+    // fastest coupling measured here, docs/tradeoff.md) 2^31 windows are 18 hours.
+    if (n > 2147483648.0)
+      r.Fail("window", "= " + Fmt(s.window) + " s cuts run.duration = " + Fmt(s.duration) +
+                           " s into " + Fmt(n) + " coupling windows: at least " +
+                           std::to_string(static_cast<long long>(n * 30e-6 / 3600)) +
+                           " hours of wall time at 30 us per window; allowed at most 2^31 "
+                           "windows "
+                           "(lengthen the window or shorten the run)");
     s.num_steps = static_cast<int64_t>(std::llround(n));
     if (std::fabs(n - static_cast<double>(s.num_steps)) > 1e-6 * n || s.num_steps < 1)
       throw SceneError(path + ": run.duration = " + Fmt(s.duration) +
@@ -290,9 +308,11 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
     b.length = r.Num("length", std::nullopt, 0.0, 1e3, "m", true);
     b.thickness = r.Num("thickness", std::nullopt, 0.0, b.length, "m", true);
     b.depth = r.Num("depth", std::nullopt, 0.0, 1e3, "m", true);
-    b.elements = static_cast<int>(r.Int("elements", 50, 1, 100000));
+    // 2 at least (clamped-clamped); at most 2000: the beam's step compliance is a dense
+    // (2 (n + 1))^2 matrix of doubles sent to the DEM (128 MB at 2000 elements).
+    b.elements = static_cast<int>(r.Int("elements", 50, 2, 2000));
     b.density = r.Num("density", std::nullopt, 0.0, 1e6, "kg/m^3", true);
-    b.youngs_modulus = r.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
+    b.youngs_modulus = r.Num("youngs_modulus", std::nullopt, kMinModulus, kMaxModulus, "Pa");
     b.poisson_ratio = r.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
     b.boundary = r.Str("boundary", "clamped-clamped",
                        {"clamped-clamped", "pinned-pinned", "cantilever", "springs"});
@@ -366,7 +386,8 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
                            "y (m), e.g. [dem.walls] floor = 1.25e-4 (the top of layer_159's "
                            "beam), with width, youngs_modulus and poisson_ratio");
         d.width = w.Num("width", std::nullopt, 0.0, 1e3, "m", true);
-        d.wall_youngs_modulus = w.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
+        d.wall_youngs_modulus =
+            w.Num("youngs_modulus", std::nullopt, kMinModulus, kMaxModulus, "Pa");
         d.wall_poisson_ratio = w.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
       }
       w.Done();
@@ -385,7 +406,7 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
         ly.gap = l.Num("gap", 0.0, 0.0, 1e3, "m");
       }
       ly.density = l.Num("density", std::nullopt, 0.0, 1e6, "kg/m^3", true);
-      ly.youngs_modulus = l.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
+      ly.youngs_modulus = l.Num("youngs_modulus", std::nullopt, kMinModulus, kMaxModulus, "Pa");
       ly.poisson_ratio = l.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
       ly.thickness = l.Num("thickness", DefaultThickness(s), 0.0, 1e3, "m", true);
       l.Done();
@@ -411,7 +432,7 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
         k.radius = t.Num("radius", std::nullopt, 0.0, 1e3, "m", true);
         k.thickness = t.Num("thickness", DefaultThickness(s), 0.0, 1e3, "m", true);
         k.density = t.Num("density", std::nullopt, 0.0, 1e6, "kg/m^3", true);
-        k.youngs_modulus = t.Num("youngs_modulus", std::nullopt, 0.0, 1e15, "Pa", true);
+        k.youngs_modulus = t.Num("youngs_modulus", std::nullopt, kMinModulus, kMaxModulus, "Pa");
         k.poisson_ratio = t.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
         k.x = t.Num("x", std::nullopt, 0.0, s.domain_width(), "m");
         k.rest_on_beam = t.Bool("rest_on_beam", false);
@@ -421,7 +442,7 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
                  "scene): give y instead (the floor is at y = " +
                      Fmt(d.floor_y) + " m)");
         } else if (!s.has_beam) {
-          k.y = t.Num("y", std::nullopt, -kInf, kInf, "m");
+          k.y = t.Num("y", std::nullopt, -kFar * s.domain_width(), kFar * s.domain_width(), "m");
           const double overlap = d.floor_y - (k.y - k.radius);
           if (overlap > k.radius)
             t.Fail("y", "= " + Fmt(k.y) + " puts the disk " + Fmt(overlap) +
@@ -430,7 +451,7 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
         } else if (k.rest_on_beam) {
           if (t.Has("y")) t.Fail("y", "must not be given with rest_on_beam = true");
         } else {
-          k.y = t.Num("y", std::nullopt, -kInf, kInf, "m");
+          k.y = t.Num("y", std::nullopt, -kFar * s.domain_width(), kFar * s.domain_width(), "m");
           const double bottom = s.beam.thickness / 2;  // straight beam's top fibre
           const double overlap = bottom - (k.y - k.radius);
           if (overlap > k.radius)
@@ -438,9 +459,11 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
                             " m into the beam, more than its radius " + Fmt(k.radius) +
                             " m (allowed: y > " + Fmt(bottom) + ")");
         }
-        k.vx = t.Num("vx", 0.0, -kInf, kInf, "m/s");
-        k.vy = t.Num("vy", 0.0, -kInf, kInf, "m/s");
-        k.omega = t.Num("omega", 0.0, -kInf, kInf, "rad/s");
+        // Speeds above kMaxSpeed (beyond any granular flow; the DEM's step is chosen for
+        // contact times, not for such impacts) are refused, the spin by its rim speed.
+        k.vx = t.Num("vx", 0.0, -kMaxSpeed, kMaxSpeed, "m/s");
+        k.vy = t.Num("vy", 0.0, -kMaxSpeed, kMaxSpeed, "m/s");
+        k.omega = t.Num("omega", 0.0, -kMaxSpeed / k.radius, kMaxSpeed / k.radius, "rad/s");
         t.Done();
         d.disks.push_back(k);
       }
@@ -461,7 +484,16 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
   {  // [output]
     Tab r(SubTable(top, "output", path, false), "output", path);
     s.output = r.Bool("enabled", true);
+    // The logger keeps the scene in the file as an HDF5 attribute (compact, <= 64 KiB).
+    if (s.output && s.text.size() > 64000)
+      throw SceneError(path + ": the scene text is " + std::to_string(s.text.size()) +
+                       " bytes; the logger stores it in the HDF5 file as an attribute, at most "
+                       "64000 bytes: generate the disks with [dem.layer] instead of listing "
+                       "them, or set output.enabled = false");
     s.output_file = r.Str("file", "out/" + s.name + ".h5", {});
+    if (s.output_file.empty() || s.output_file.back() == '/')
+      r.Fail("file",
+             "= \"" + s.output_file + "\" must name a file (e.g. \"out/" + s.name + ".h5\")");
     s.output_interval = r.Num("interval", s.window, 0.0, kInf, "s", true);
     s.disk_interval = r.Num("disk_interval", s.output_interval, 0.0, kInf, "s", true);
     s.deflate = static_cast<int>(r.Int("deflate", s.deflate, 0, 9));
@@ -482,17 +514,21 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
         snap_t.push_back(*e.value<double>());
       }
     }
-    const double snap_dt = r.Num("snapshot_interval", 0.0, 0.0, kInf, "s");
-    r.Done();
     for (double t : snap_t) {
       const double k = t / s.window;
+      if (!std::isfinite(t) || t < 0 || k > static_cast<double>(s.num_steps) + 0.5)
+        r.Fail("snapshot_times", "holds " + Fmt(t) +
+                                     " s: not a coupling-window time within the run (window " +
+                                     Fmt(s.window) + " s, duration " + Fmt(s.duration) + " s)");
       const int64_t kk = std::llround(k);
-      if (t < 0 || kk > s.num_steps || std::fabs(k - kk) > 1e-6 * std::max(1.0, k))
-        throw SceneError(path + ": output.snapshot_times: " + Fmt(t) +
-                         " s is not a coupling-window time within the run (window " +
-                         Fmt(s.window) + " s, duration " + Fmt(s.duration) + " s)");
+      if (std::fabs(k - kk) > 1e-6 * std::max(1.0, k))
+        r.Fail("snapshot_times", "holds " + Fmt(t) +
+                                     " s: not a coupling-window time within the run (window " +
+                                     Fmt(s.window) + " s, duration " + Fmt(s.duration) + " s)");
       s.snapshot_steps.push_back(kk);
     }
+    const double snap_dt = r.Num("snapshot_interval", 0.0, 0.0, kInf, "s");
+    r.Done();
     if (snap_dt > 0) {
       const double k = snap_dt / s.window;
       s.snapshot_every = std::llround(k);

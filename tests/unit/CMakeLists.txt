@@ -20,3 +20,5 @@ gleb_add_test(NAME dem_alone_scene_test SOURCES dem_alone_scene_test.cpp LIBS gl
               LABELS unit)
 target_compile_definitions(dem_alone_scene_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gleb_add_test(NAME wire_test SOURCES wire_test.cpp LIBS gleb_common LABELS unit)
+gleb_add_test(NAME scene_fuzz_test SOURCES scene_fuzz_test.cpp LIBS gleb_common LABELS unit)
+target_compile_definitions(scene_fuzz_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
