@@ -21,6 +21,8 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 # gleb_export writes ParaView files with Debian's VTK (libvtk9-dev): only these modules.
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
 find_package(Threads REQUIRED)
+# HMAC-SHA256 of the bus's messages (common/bus.cpp): Debian's libssl-dev.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_program(LCM_GEN lcm-gen REQUIRED)
 
 # Warnings as errors on our code only (generated and third-party headers are SYSTEM).

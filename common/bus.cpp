@@ -1,5 +1,8 @@
 #include "common/bus.hpp"
 
+#include <openssl/crypto.h>
+#include <openssl/evp.h>
+#include <openssl/hmac.h>
 #include <poll.h>
 
 #include <lcm/lcm-cpp.hpp>
@@ -78,6 +81,20 @@ struct BusCore {
   std::atomic<int64_t> last_read_ns{0};
   std::mutex sub_mu;
   std::vector<std::pair<std::string, std::weak_ptr<Inbox>>> routes;
+  /// The run's key (empty: no authentication); set once before any traffic, read by the
+  /// thread that reads LCM and by Publish.
+  std::shared_ptr<const std::vector<uint8_t>> key;
+  std::atomic<int64_t> rejected{0};
+  std::vector<uint8_t> scratch;  ///< the reader's buffer for tags (under read_mu)
+
+  /// True if some Inbox is subscribed to `channel` (other traffic, e.g. LCM's self-test
+  /// message, is neither delivered nor counted).
+  bool Routed(const std::string& channel) {
+    std::lock_guard<std::mutex> lk(sub_mu);
+    for (const auto& r : routes)
+      if (r.first == channel) return true;
+    return false;
+  }
 
   /// Copies the bytes to every Inbox subscribed to `channel`, in subscription order.
   void Deliver(const std::string& channel, const uint8_t* p, size_t n) {
@@ -187,8 +204,37 @@ size_t Inbox::size() const {
 }
 
 namespace {
+constexpr size_t kTag = 32;  // HMAC-SHA256
+
+/// The tag of `n` bytes on `channel`: HMAC-SHA256(key, bytes || channel || NUL). `buf` is
+/// scratch space.
+void Tag(const std::vector<uint8_t>& key, const std::string& channel, const uint8_t* data, size_t n,
+         std::vector<uint8_t>* buf, uint8_t out[kTag]) {
+  buf->assign(data, data + n);
+  buf->insert(buf->end(), channel.begin(), channel.end());
+  buf->push_back(0);
+  unsigned int len = 0;
+  if (HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()), buf->data(), buf->size(), out,
+           &len) == nullptr ||
+      len != kTag)
+    throw std::runtime_error("HMAC-SHA256 failed");
+}
+
 void Trampoline(const lcm::ReceiveBuffer* rbuf, const std::string& channel, BusCore* core) {
-  core->Deliver(channel, static_cast<const uint8_t*>(rbuf->data), rbuf->data_size);
+  const auto* p = static_cast<const uint8_t*>(rbuf->data);
+  size_t n = rbuf->data_size;
+  if (core->key) {  // read_mu is held: scratch is ours
+    if (!core->Routed(channel)) return;
+    uint8_t tag[kTag];
+    const bool ok = n >= kTag && (Tag(*core->key, channel, p, n - kTag, &core->scratch, tag),
+                                  CRYPTO_memcmp(tag, p + n - kTag, kTag) == 0);
+    if (!ok) {
+      core->rejected.fetch_add(1);
+      return;
+    }
+    n -= kTag;
+  }
+  core->Deliver(channel, p, n);
 }
 }  // namespace
 
@@ -232,6 +278,18 @@ Bus::~Bus() {
 
 bool Bus::in_process() const { return !core_->reads_lcm; }
 
+void Bus::SetKey(const std::vector<uint8_t>& key) {
+  if (key.size() < 16)
+    throw std::runtime_error("the run key has " + std::to_string(key.size()) +
+                             " bytes: at least 16 are needed");
+  if (!core_->reads_lcm) return;                   // in process: nothing to authenticate
+  std::lock_guard<std::mutex> lk(core_->read_mu);  // no reader meanwhile
+  std::lock_guard<std::mutex> pk(pub_mu_);
+  core_->key = std::make_shared<const std::vector<uint8_t>>(key);
+}
+
+int64_t Bus::rejected() const { return core_->rejected.load(); }
+
 void Bus::SetSpin(std::chrono::microseconds spin) {
   CheckSpin(spin, "Bus::SetSpin");
   core_->spin_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(spin).count();
@@ -262,6 +320,14 @@ void Bus::PublishLocked(const std::string& channel, const uint8_t* data, size_t 
     // In process: straight to the subscribed inboxes, in publish order (pub_mu_ is held).
     core_->Deliver(channel, data, n);
     return;
+  }
+  if (core_->key) {  // pub_mu_ is held: tagged_ is ours
+    uint8_t tag[kTag];
+    Tag(*core_->key, channel, data, n, &tagged_, tag);
+    tagged_.resize(n);
+    tagged_.insert(tagged_.end(), tag, tag + kTag);
+    data = tagged_.data();
+    n = tagged_.size();
   }
   if (core_->lcm->publish(channel, data, static_cast<unsigned int>(n)) != 0)
     throw std::runtime_error("LCM publish failed on channel " + channel);

@@ -91,6 +91,14 @@ class Bus {
   /// would accept, e.g. a NaN: the node that computed it fails, naming the field.
   template <class T>
   void Publish(const std::string& channel, const T& msg);
+  /// Authenticates this bus's LCM traffic (docs/protocol.md, "Authentication"): every message
+  /// published carries a 32-byte HMAC-SHA256 tag of its bytes and channel under `key`, and
+  /// every message received without a valid tag is dropped before any node sees it, and
+  /// counted (rejected()). Call before the first message. No effect on memq:// (in process:
+  /// nothing crosses a network). Throws std::runtime_error for a key under 16 bytes.
+  void SetKey(const std::vector<uint8_t>& key);
+  /// Messages this bus dropped for a missing or wrong tag (with a key set).
+  int64_t rejected() const;
   /// The URL as given (with `spin_us` if it had one).
   const std::string& url() const { return url_; }
   /// True for memq:// (delivery in the publishing thread, no LCM).
@@ -114,6 +122,7 @@ class Bus {
   std::shared_ptr<BusCore> core_;
   std::mutex pub_mu_;
   std::vector<uint8_t> buf_;
+  std::vector<uint8_t> tagged_;  ///< a published message with its tag (under pub_mu_)
   std::function<bool(const std::string&, int64_t)> drop_;
   int64_t published_ = 0;
   std::thread watchdog_;

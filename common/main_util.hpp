@@ -2,6 +2,7 @@
 /// The thin main() every node shares: options, the bus, one clear error line.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <string>
 
@@ -22,6 +23,11 @@ inline int NodeMain(const char* name, int argc, char** argv,
   app.add_option("--url", url, "LCM URL: udpm://...?ttl=0 or memq://");
   bool check = false;
   app.add_flag("--check", check, "validate the scene, print the nodes it needs, and exit");
+  std::string key_file;
+  app.add_option("--key-file", key_file,
+                 "the run's key (>= 16 bytes; default: $GLEB_RUN_KEY_FILE): every message is "
+                 "authenticated with HMAC-SHA256 under it, and messages without a valid tag "
+                 "are dropped (the launcher draws a key per launch)");
   std::string run_id;
   app.add_option("--run-id", run_id,
                  "this launch's run id ([A-Za-z0-9]{1,20}; the launcher draws one at random "
@@ -45,6 +51,12 @@ inline int NodeMain(const char* name, int argc, char** argv,
     }
     InstallStopHandlers();
     Bus bus(url);
+    if (key_file.empty() && std::getenv("GLEB_RUN_KEY_FILE"))
+      key_file = std::getenv("GLEB_RUN_KEY_FILE");
+    if (!key_file.empty()) {
+      const std::string k = ReadTextFile(key_file, "run key file");
+      bus.SetKey(std::vector<uint8_t>(k.begin(), k.end()));
+    }
     return run(&bus, s);
   } catch (const SceneError& e) {
     std::fprintf(stderr, "[%s] scene error: %s\n", name, e.what());

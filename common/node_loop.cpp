@@ -107,7 +107,7 @@ void NodeLoop::StepDone(int64_t s) {
 }
 
 void NodeLoop::Status(int8_t state, int64_t step, const std::string& text) {
-  if (bus_) PublishStatus(bus_, s_, opt_.name, state, step, text, drops_.count());
+  if (bus_) PublishStatus(bus_, s_, opt_.name, state, step, text, dropped());
 }
 
 void NodeLoop::Log(const std::string& text) const { gleb::Log(opt_.name, text); }

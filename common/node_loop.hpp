@@ -119,6 +119,9 @@ class NodeLoop {
   void Log(const std::string& text) const;
   const char* name() const { return opt_.name; }
   const DropCounter& drops() const { return drops_; }
+  /// Every message this node dropped: by its own checks, and by the bus for a missing or
+  /// wrong tag (Bus::rejected).
+  int64_t dropped() const { return drops_.count() + (bus_ ? bus_->rejected() : 0); }
 
   Bus* bus_;
   const Scene& s_;

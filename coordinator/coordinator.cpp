@@ -71,7 +71,8 @@ class Coordinator {
                    "[coordinator] done: %lld steps in %.3f s wall, %.1f us per coupling step, "
                    "%lld re-sent STEPs, %lld dropped messages\n",
                    static_cast<long long>(s_.num_steps), el, 1e6 * el / s_.num_steps,
-                   static_cast<long long>(resends_), static_cast<long long>(drops_.count()));
+                   static_cast<long long>(resends_),
+                   static_cast<long long>(drops_.count() + bus_->rejected()));
       return 0;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "[coordinator] %s: %s\n", interrupted_ ? "stopping" : "error", e.what());

@@ -1,6 +1,7 @@
 #include "dem_node/node.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <gleb/beam_model_t.hpp>
@@ -92,10 +93,18 @@ class DemNode : public NodeLoop {
     if (!dem_) return false;
     if (!s_.needs_fem()) return placed_;
     if (s_.scheme.compliant_contact) {
-      if (beam_.count(0) && beam_.at(0).num_pred > 0 && !dem_->has_compliance())
-        throw std::runtime_error("coupling.scheme = \"" + std::string(s_.scheme.name) +
-                                 "\" needs a FEM implementation with a step compliance; '" +
-                                 implementation_ + "' has none");
+      // A state with the free prediction but a model without compliance: the FEM sends its
+      // model again with every HEADER (100 ms), so only after a second of it is this a FEM
+      // without a step compliance; before, it is the order messages arrived in (or a replay).
+      if (beam_.count(0) && beam_.at(0).num_pred > 0 && !dem_->has_compliance()) {
+        const auto now = std::chrono::steady_clock::now();
+        if (!no_compliance_since_) no_compliance_since_ = now;
+        if (now - *no_compliance_since_ > std::chrono::seconds(1))
+          throw std::runtime_error("coupling.scheme = \"" + std::string(s_.scheme.name) +
+                                   "\" needs a FEM implementation with a step compliance; '" +
+                                   implementation_ + "' has none");
+        return false;
+      }
       return beam_.count(0) && beam_.at(0).num_pred == beam_.at(0).num_nodes &&
              dem_->has_compliance();
     }
@@ -312,6 +321,8 @@ class DemNode : public NodeLoop {
 
   std::unique_ptr<DemSystem> dem_;
   int num_nodes_ = 0;
+  /// Since when state 0 has come with a prediction but the model without compliance.
+  mutable std::optional<std::chrono::steady_clock::time_point> no_compliance_since_;
   std::string implementation_;
   std::map<int64_t, beam_state_t> beam_;
   bool placed_ = false, initial_load_sent_ = false;

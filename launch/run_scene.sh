@@ -106,7 +106,13 @@ trap 'echo "run_scene: interrupted, stopping the nodes" >&2; stop_all; exit 130'
 
 # A run id of this launch only: two runs of one scene on one bus never share channels.
 rid=$(od -An -N6 -tx1 /dev/urandom | tr -d ' \n')
-id=(--run-id "$rid")
+# ... and a key of this launch only (32 random bytes in a file only we can read, removed at
+# the end): every message carries an HMAC-SHA256 tag under it, so nobody else on the bus can
+# write into the run (docs/protocol.md, "Authentication").
+keydir=$(mktemp -d /tmp/gleb_key.XXXXXX) && chmod 700 "$keydir"
+head -c 32 /dev/urandom > "$keydir/key" && chmod 600 "$keydir/key"
+trap 'rm -rf "$keydir"' EXIT
+id=(--run-id "$rid" --key-file "$keydir/key")
 
 if [ -n "$record" ]; then
   lcm-logger --lcm-url="$url" -f "$record" -q >/dev/null 2>&1 &

@@ -450,7 +450,7 @@ class LoggerNode : public NodeLoop {
     h5::WriteAttr(f, "/", "first_liftoff_time", first_liftoff_ ? *first_liftoff_ : -1.0);
     H5Adelete(f, "complete");
     h5::WriteAttr(f, "/", "complete", ok && gaps.empty() ? 1.0 : 0.0);
-    h5::WriteAttr(f, "/", "messages_dropped", static_cast<double>(drops().count()));
+    h5::WriteAttr(f, "/", "messages_dropped", static_cast<double>(dropped()));
     if (s_.spectrum) WriteSpectrum(f, gaps.empty());
     timer_([&] {
       series_.clear();

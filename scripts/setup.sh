@@ -2,7 +2,7 @@
 # Installs gleb's Debian packages (idempotent). Needs root or sudo.
 set -euo pipefail
 PKGS=(build-essential cmake pkg-config liblcm-dev liblcm-bin libeigen3-dev libfftw3-dev
-      libhdf5-dev libglib2.0-dev libtomlplusplus-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libvtk9-dev
+      libhdf5-dev libglib2.0-dev libtomlplusplus-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libvtk9-dev libssl-dev
       iproute2 util-linux procps python3-numpy python3-h5py python3-matplotlib python3-scipy)
 missing=()
 for p in "${PKGS[@]}"; do

@@ -502,6 +502,33 @@ TEST(CoSimulation, AnExistingOutputIsRefusedAndOnlyANormalEndReplacesIt) {
   EXPECT_FALSE(fs::exists(PartialOutputPath(out)));
 }
 
+// Issue 15: an adversary on the run's bus who hears every message but lacks the launch's
+// key: replays, altered copies and untagged next-step messages (tests/integration/forger.cpp,
+// bounded to 3000 messages in 4 s, only into this test's own network namespace). The run
+// ends normally, its file equals an undisturbed in-process run bitwise, and the forgeries
+// are counted as dropped.
+TEST(CoSimulation, AForgerWithoutTheKeyCannotWriteIntoARun) {
+  const std::vector<std::pair<std::string, std::string>> e = {{"duration = 1.0", "duration = 0.3"}};
+  const std::string mp = SceneCopy("validation_balanced", "forgermp", e);
+  const std::string ip = SceneCopy("validation_balanced", "forgerip", e);
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  const ShellRun r =
+      Shell("unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && { " +
+            std::string(GLEB_FORGER) + " \"" + url + "\" 4 3000 & } && " + Launch() +
+            "--no-netns --url \"" + url + "\" " + mp + "; rc=$?; wait; exit $rc'");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  ASSERT_EQ(InProcess(ip), 0);
+  const size_t at = r.out.find("forger: sent ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const long sent = std::atol(r.out.c_str() + at + 13);
+  std::printf("forger sent %ld; the logger dropped %g\n", sent,
+              Attr(LoadScene(mp).output_file, "messages_dropped"));
+  EXPECT_GT(sent, 30);
+  ExpectSameDatasets(LoadScene(mp).output_file, LoadScene(ip).output_file);
+  EXPECT_EQ(Attr(LoadScene(mp).output_file, "complete"), 1.0);
+  EXPECT_GT(Attr(LoadScene(mp).output_file, "messages_dropped"), 0.0);
+}
+
 TEST(CoSimulation, WithoutLoggerConfirmationLostStatesAreRecordedAsGaps) {
   const std::string sc = SceneCopy("validation_balanced", "gaps",
                                    {{"duration = 1.0", "duration = 0.02"},

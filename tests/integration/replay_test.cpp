@@ -119,6 +119,10 @@ TEST(Replay, ThroughTheBusIntoALiveLoggerReportsGapsInsteadOfHidingThem) {
     std::string out;
     while (size_t n = fread(buf, 1, sizeof buf, f)) out.append(buf, n);
     pclose(f);
+    // A replay that lost the STOP ends by the heartbeat: its file stays under the partial
+    // name (docs/hdf5_layout.md), marked incomplete.
+    if (!fs::exists(bus_h5) && fs::exists(PartialOutputPath(bus_h5)))
+      fs::rename(PartialOutputPath(bus_h5), bus_h5);
     const auto bus = All(bus_h5);
     const std::vector<double> gaps =
         bus.count("/gaps/step") ? bus.at("/gaps/step") : std::vector<double>{};
