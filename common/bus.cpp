@@ -1,8 +1,9 @@
 #include "common/bus.hpp"
 
+#include <openssl/core_names.h>
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
-#include <openssl/hmac.h>
+#include <openssl/params.h>
 #include <poll.h>
 
 #include <lcm/lcm-cpp.hpp>
@@ -70,6 +71,43 @@ std::string TakeSpin(const std::string& url, std::optional<std::chrono::microsec
 }
 }  // namespace
 
+/// HMAC-SHA256 with a fixed key, keyed once: OpenSSL's one-shot HMAC() fetches the digest
+/// and keys a new context at every call (measured: +26 us per window of layer_159 over udpm),
+/// this re-initialises one context per tag. Not thread-safe: one per user (the publishing
+/// side under Bus::pub_mu_, the reading side under BusCore::read_mu).
+class Hmac {
+ public:
+  explicit Hmac(const std::vector<uint8_t>& key) {
+    mac_ = EVP_MAC_fetch(nullptr, "HMAC", nullptr);
+    ctx_ = mac_ ? EVP_MAC_CTX_new(mac_) : nullptr;
+    char digest[] = "SHA256";
+    const OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string("digest", digest, 0),
+                                 OSSL_PARAM_construct_end()};
+    if (!ctx_ || EVP_MAC_init(ctx_, key.data(), key.size(), params) != 1)
+      throw std::runtime_error("HMAC-SHA256: OpenSSL could not set up the key");
+  }
+  ~Hmac() {
+    EVP_MAC_CTX_free(ctx_);
+    EVP_MAC_free(mac_);
+  }
+  Hmac(const Hmac&) = delete;
+  Hmac& operator=(const Hmac&) = delete;
+  /// The tag of `n` bytes on `channel`: HMAC-SHA256(key, bytes || channel || NUL).
+  void Tag(const std::string& channel, const uint8_t* data, size_t n, uint8_t out[32]) {
+    size_t len = 0;
+    const unsigned char nul = 0;
+    if (EVP_MAC_init(ctx_, nullptr, 0, nullptr) != 1 || EVP_MAC_update(ctx_, data, n) != 1 ||
+        EVP_MAC_update(ctx_, reinterpret_cast<const unsigned char*>(channel.data()),
+                       channel.size()) != 1 ||
+        EVP_MAC_update(ctx_, &nul, 1) != 1 || EVP_MAC_final(ctx_, out, &len, 32) != 1 || len != 32)
+      throw std::runtime_error("HMAC-SHA256 failed");
+  }
+
+ private:
+  EVP_MAC* mac_ = nullptr;
+  EVP_MAC_CTX* ctx_ = nullptr;
+};
+
 /// What the Bus and its Inboxes share (an Inbox may outlive its Bus: it then stops reading).
 struct BusCore {
   std::unique_ptr<lcm::LCM> lcm;  ///< null on memq:// (the in-process bus); under read_mu
@@ -81,11 +119,9 @@ struct BusCore {
   std::atomic<int64_t> last_read_ns{0};
   std::mutex sub_mu;
   std::vector<std::pair<std::string, std::weak_ptr<Inbox>>> routes;
-  /// The run's key (empty: no authentication); set once before any traffic, read by the
-  /// thread that reads LCM and by Publish.
-  std::shared_ptr<const std::vector<uint8_t>> key;
+  /// With a key: the reading side's HMAC (under read_mu); null: no authentication.
+  std::shared_ptr<Hmac> recv_mac;
   std::atomic<int64_t> rejected{0};
-  std::vector<uint8_t> scratch;  ///< the reader's buffer for tags (under read_mu)
 
   /// True if some Inbox is subscribed to `channel` (other traffic, e.g. LCM's self-test
   /// message, is neither delivered nor counted).
@@ -206,27 +242,13 @@ size_t Inbox::size() const {
 namespace {
 constexpr size_t kTag = 32;  // HMAC-SHA256
 
-/// The tag of `n` bytes on `channel`: HMAC-SHA256(key, bytes || channel || NUL). `buf` is
-/// scratch space.
-void Tag(const std::vector<uint8_t>& key, const std::string& channel, const uint8_t* data, size_t n,
-         std::vector<uint8_t>* buf, uint8_t out[kTag]) {
-  buf->assign(data, data + n);
-  buf->insert(buf->end(), channel.begin(), channel.end());
-  buf->push_back(0);
-  unsigned int len = 0;
-  if (HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()), buf->data(), buf->size(), out,
-           &len) == nullptr ||
-      len != kTag)
-    throw std::runtime_error("HMAC-SHA256 failed");
-}
-
 void Trampoline(const lcm::ReceiveBuffer* rbuf, const std::string& channel, BusCore* core) {
   const auto* p = static_cast<const uint8_t*>(rbuf->data);
   size_t n = rbuf->data_size;
-  if (core->key) {  // read_mu is held: scratch is ours
+  if (core->recv_mac) {  // read_mu is held: recv_mac is ours
     if (!core->Routed(channel)) return;
     uint8_t tag[kTag];
-    const bool ok = n >= kTag && (Tag(*core->key, channel, p, n - kTag, &core->scratch, tag),
+    const bool ok = n >= kTag && (core->recv_mac->Tag(channel, p, n - kTag, tag),
                                   CRYPTO_memcmp(tag, p + n - kTag, kTag) == 0);
     if (!ok) {
       core->rejected.fetch_add(1);
@@ -285,7 +307,8 @@ void Bus::SetKey(const std::vector<uint8_t>& key) {
   if (!core_->reads_lcm) return;                   // in process: nothing to authenticate
   std::lock_guard<std::mutex> lk(core_->read_mu);  // no reader meanwhile
   std::lock_guard<std::mutex> pk(pub_mu_);
-  core_->key = std::make_shared<const std::vector<uint8_t>>(key);
+  core_->recv_mac = std::make_shared<Hmac>(key);
+  pub_mac_ = std::make_shared<Hmac>(key);
 }
 
 int64_t Bus::rejected() const { return core_->rejected.load(); }
@@ -321,10 +344,10 @@ void Bus::PublishLocked(const std::string& channel, const uint8_t* data, size_t 
     core_->Deliver(channel, data, n);
     return;
   }
-  if (core_->key) {  // pub_mu_ is held: tagged_ is ours
+  if (pub_mac_) {  // pub_mu_ is held: pub_mac_ and tagged_ are ours
     uint8_t tag[kTag];
-    Tag(*core_->key, channel, data, n, &tagged_, tag);
-    tagged_.resize(n);
+    pub_mac_->Tag(channel, data, n, tag);
+    tagged_.assign(data, data + n);
     tagged_.insert(tagged_.end(), tag, tag + kTag);
     data = tagged_.data();
     n = tagged_.size();

@@ -122,7 +122,8 @@ class Bus {
   std::shared_ptr<BusCore> core_;
   std::mutex pub_mu_;
   std::vector<uint8_t> buf_;
-  std::vector<uint8_t> tagged_;  ///< a published message with its tag (under pub_mu_)
+  std::vector<uint8_t> tagged_;          ///< a published message with its tag (under pub_mu_)
+  std::shared_ptr<class Hmac> pub_mac_;  ///< with a key: the publishing side's HMAC
   std::function<bool(const std::string&, int64_t)> drop_;
   int64_t published_ = 0;
   std::thread watchdog_;

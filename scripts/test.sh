@@ -13,3 +13,9 @@ cmake --build build-asan -j"$(nproc)" --target unit_verification_tests
 # ~10 of CI's 26 minutes.
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --output-on-failure -j"$(nproc)" -L 'unit|verification')
+echo "== libFuzzer: message decoders and the scene parser (bounded: 100000 inputs each)"
+if command -v clang++ >/dev/null; then
+  bash scripts/fuzz.sh --runs 100000
+else
+  echo "clang++ not installed: libFuzzer skipped (the unit suite's deterministic fuzzers ran)"
+fi

@@ -1,0 +1,11 @@
+# libFuzzer targets (GLEB_FUZZ=ON, clang only): scripts/fuzz.sh builds and runs them.
+foreach(t fuzz_messages fuzz_scene)
+  add_executable(${t} ${t}.cpp)
+  gleb_target_defaults(${t})
+  target_compile_options(${t} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${t} PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(${t} PRIVATE gleb_common)
+endforeach()
+add_executable(fuzz_make_seeds make_seeds.cpp)
+gleb_target_defaults(fuzz_make_seeds)
+target_link_libraries(fuzz_make_seeds PRIVATE gleb_lcmtypes)
