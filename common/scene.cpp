@@ -396,7 +396,9 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
       Tab l(SubTable(r, "layer", path, true), "dem.layer", path);
       LayerSpec& ly = d.layer;
       ly.packing = l.Str("packing", std::nullopt, {"hexagonal", "random"});
-      ly.count = static_cast<int>(l.Int("count", std::nullopt, 1, 10000000));
+      // At most 5e6 disks: their state goes out as one DEM_STATE message of 48 B per disk,
+      // and LCM carries at most 2^28 B (256 MiB) per message (240 MB at 5e6 disks).
+      ly.count = static_cast<int>(l.Int("count", std::nullopt, 1, 5000000));
       if (ly.packing == "hexagonal") {
         ly.radius = l.Num("radius", std::nullopt, 0.0, 1e3, "m", true);
       } else {

@@ -185,6 +185,15 @@ TEST(SceneRefusals, WhatWouldFailAtRunTimeFailsAtTheCheck) {
       EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
     }
   }
+  {  // A layer whose state would not fit in one LCM message (48 B per disk, 2^28 B at most).
+    const std::string layer = std::string(GLEB_SOURCE_DIR) + "/scenes/layer_159.toml";
+    try {
+      LoadScene(layer, {"dem.layer.count=6000000"});
+      ADD_FAILURE() << "6e6 disks were accepted";
+    } catch (const SceneError& e) {
+      EXPECT_NE(std::string(e.what()).find("allowed 1 ... 5000000"), std::string::npos) << e.what();
+    }
+  }
   // The envelope's times and amplitudes must be finite (they were compared, never checked).
   std::string t = ReadTextFile(path);
   const size_t at = t.find("[[beam.loads]]");
