@@ -508,9 +508,9 @@ TEST(CoSimulation, AnExistingOutputIsRefusedAndOnlyANormalEndReplacesIt) {
 // ends normally, its file equals an undisturbed in-process run bitwise, and the forgeries
 // are counted as dropped.
 TEST(CoSimulation, AForgerWithoutTheKeyCannotWriteIntoARun) {
-  const std::vector<std::pair<std::string, std::string>> e = {{"duration = 1.0", "duration = 0.3"}};
-  const std::string mp = SceneCopy("validation_balanced", "forgermp", e);
-  const std::string ip = SceneCopy("validation_balanced", "forgerip", e);
+  // The whole 1 s scene: a few seconds of wall, overlapped by the forger's 4 s.
+  const std::string mp = SceneCopy("validation_balanced", "forgermp");
+  const std::string ip = SceneCopy("validation_balanced", "forgerip");
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   const ShellRun r =
       Shell("unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && { " +
@@ -521,12 +521,15 @@ TEST(CoSimulation, AForgerWithoutTheKeyCannotWriteIntoARun) {
   const size_t at = r.out.find("forger: sent ");
   ASSERT_NE(at, std::string::npos) << r.out;
   const long sent = std::atol(r.out.c_str() + at + 13);
-  std::printf("forger sent %ld; the logger dropped %g\n", sent,
-              Attr(LoadScene(mp).output_file, "messages_dropped"));
+  // Dropped by the logger (in the file) and by the coordinator (its summary line).
+  const double logger = Attr(LoadScene(mp).output_file, "messages_dropped");
+  const size_t c = r.out.find(" re-sent STEPs, ");
+  const long coordinator = c == std::string::npos ? 0 : std::atol(r.out.c_str() + c + 16);
+  std::printf("forger sent %ld; dropped: logger %g, coordinator %ld\n", sent, logger, coordinator);
   EXPECT_GT(sent, 30);
   ExpectSameDatasets(LoadScene(mp).output_file, LoadScene(ip).output_file);
   EXPECT_EQ(Attr(LoadScene(mp).output_file, "complete"), 1.0);
-  EXPECT_GT(Attr(LoadScene(mp).output_file, "messages_dropped"), 0.0);
+  EXPECT_GT(logger + static_cast<double>(coordinator), 0.0) << r.out;
 }
 
 TEST(CoSimulation, WithoutLoggerConfirmationLostStatesAreRecordedAsGaps) {

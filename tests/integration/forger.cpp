@@ -6,6 +6,7 @@
 //   - the payload without its tag and with the step advanced by one (a well-formed message
 //     of the next step, as a forger who can read the bus but lacks the key would send).
 // Only ever to the URL given (udpm with ttl=0 inside the test's own network namespace).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -44,10 +45,14 @@ int main(int argc, char** argv) {
       &heard);
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   long sent = 0;
+  // Spread over the whole time (about every 5 ms), so that the forgeries overlap the run.
+  const long per_loop = std::max(3L, static_cast<long>(3.0 * max * 0.005 / (3.0 * seconds)) * 3);
   while (std::chrono::steady_clock::now() < end && sent < max) {
     lcm.handleTimeout(5);
+    long this_loop = 0;
     for (auto& m : heard) {
-      if (sent + 3 > max || m.data.size() < 8 + 8 + 32) continue;
+      if (sent + 3 > max || this_loop + 3 > per_loop || m.data.size() < 8 + 8 + 32) continue;
+      this_loop += 3;
       lcm.publish(m.channel, m.data.data(), static_cast<unsigned>(m.data.size()));  // replay
       auto changed = m.data;
       changed[changed.size() - 40] ^= 0x10;  // a payload byte before the tag
