@@ -33,14 +33,30 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const uint8_t* d = data + 1;
   const size_t n = size - 1;
   switch (data[0] % 8) {
-    case 0: One<gleb::beam_model_t>(d, n); break;
-    case 1: One<gleb::beam_state_t>(d, n); break;
-    case 2: One<gleb::contact_load_t>(d, n); break;
-    case 3: One<gleb::contact_snapshot_t>(d, n); break;
-    case 4: One<gleb::dem_state_t>(d, n); break;
-    case 5: One<gleb::node_status_t>(d, n); break;
-    case 6: One<gleb::run_header_t>(d, n); break;
-    default: One<gleb::step_cmd_t>(d, n); break;
+    case 0:
+      One<gleb::beam_model_t>(d, n);
+      break;
+    case 1:
+      One<gleb::beam_state_t>(d, n);
+      break;
+    case 2:
+      One<gleb::contact_load_t>(d, n);
+      break;
+    case 3:
+      One<gleb::contact_snapshot_t>(d, n);
+      break;
+    case 4:
+      One<gleb::dem_state_t>(d, n);
+      break;
+    case 5:
+      One<gleb::node_status_t>(d, n);
+      break;
+    case 6:
+      One<gleb::run_header_t>(d, n);
+      break;
+    default:
+      One<gleb::step_cmd_t>(d, n);
+      break;
   }
   return 0;
 }
