@@ -17,6 +17,8 @@ NodeLoop::NodeLoop(Bus* bus, const Scene& scene, Options options)
       ch_header_(Channel(scene.run_id, kHeader)),
       ch_step_(Channel(scene.run_id, kStep)),
       last_coord_(Clock::now()) {
+  // A resumed run (docs/checkpoint.md): the windows before the checkpoint are done.
+  if (s_.resume_step > 0) done_step_ = granted_ = s_.resume_step - 1;
   if (!bus_) return;
   std::vector<std::string> ch = {ch_header_, ch_step_};
   for (const char* c : opt_.channels) ch.push_back(Ch(c));

@@ -98,6 +98,8 @@ class NodeLoop {
     if (!replies_.empty()) replies_.back().second.emplace_back(Ch(name), std::move(bytes));
   }
   int64_t done_step() const { return done_step_; }
+  /// The first step this launch computes: 0, or the checkpoint a resumed run starts at.
+  int64_t first_step() const { return s_.resume_step > 0 ? s_.resume_step : 0; }
   /// True once a STEP of this run has arrived (the run has started).
   bool started() const { return started_; }
 

@@ -530,6 +530,7 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
       s.snapshot_steps.push_back(kk);
     }
     const double snap_dt = r.Num("snapshot_interval", 0.0, 0.0, kInf, "s");
+    s.checkpoint_interval = r.Num("checkpoint_interval", 0.0, 0.0, kInf, "s");
     r.Done();
     if (snap_dt > 0) {
       const double k = snap_dt / s.window;
@@ -555,6 +556,29 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
                  Fmt(s.window) + " s): allowed m * " + Fmt(s.output_interval) +
                  " s, m = 1, 2, ... (every disk row has its beam row)");
     s.disk_record_every = per_row * s.record_every;
+    if (s.checkpoint_interval > 0) {
+      const double nc = s.checkpoint_interval / s.output_interval;
+      const int64_t per = std::llround(nc);
+      if (std::fabs(nc - static_cast<double>(per)) > 1e-6 * nc || per < 1)
+        r.Fail("checkpoint_interval",
+               "= " + Fmt(s.checkpoint_interval) +
+                   " s is not a whole multiple of output.interval (" + Fmt(s.output_interval) +
+                   " s): the logger's checkpoint is at a recorded state; " + "allowed m * " +
+                   Fmt(s.output_interval) + " s, m = 1, 2, ...");
+      s.checkpoint_every = per * s.record_every;
+      if (s.checkpoint_every < s.horizon)
+        r.Fail("checkpoint_interval",
+               "= " + Fmt(s.checkpoint_interval) + " s is " + std::to_string(s.checkpoint_every) +
+                   " windows, fewer than coupling.horizon = " + std::to_string(s.horizon) +
+                   " (the nodes may be that many windows apart; two checkpoints are kept)");
+      if (!s.output)
+        r.Fail("checkpoint_interval",
+               "needs output.enabled = true (the checkpoints live beside "
+               "the output file, and the logger's position is part of them)");
+      if (!s.confirm)
+        r.Fail("checkpoint_interval",
+               "needs output.confirm = true (the logger's rows must be whole at each boundary)");
+    }
   }
   top.Done();
   return s;

@@ -127,6 +127,12 @@ struct Scene {
   std::vector<int64_t> snapshot_steps;  ///< force-chain snapshots (from snapshot_times)
   int64_t snapshot_every = 0;           ///< and every n windows (0: none)
   std::string lcm_log;                  ///< the logger also writes every message it got here
+  /// output.checkpoint_interval (s; 0: none) as windows: every node writes its state at the
+  /// boundaries before windows m * checkpoint_every (common/checkpoint.hpp).
+  double checkpoint_interval = 0.0;
+  int64_t checkpoint_every = 0;
+  /// Not from the file: the boundary a resumed run starts at (--resume K), -1 from t = 0.
+  int64_t resume_step = -1;
   bool spectrum = false;                ///< spectrum of the mean beam displacement at the end
   double spectrum_from = 0.0;           ///< s
   /// False for a DEM-only scene (no [beam] table): disks on a rigid floor between rigid side

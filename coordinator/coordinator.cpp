@@ -56,7 +56,8 @@ class Coordinator {
             (now - last_progress > std::chrono::seconds(1) || done + 1 == s_.num_steps)) {
           last_progress = now;
           const double el = std::chrono::duration<double>(now - t0).count();
-          const double rate = (done + 1) / el;
+          const double rate =
+              static_cast<double>(done + 1 - std::max<int64_t>(0, s_.resume_step)) / el;
           std::fprintf(stderr,
                        "[coordinator] t = %.4f / %.4f s  step %lld / %lld  %.0f steps/s  ETA %.0f "
                        "s\n",
@@ -67,12 +68,14 @@ class Coordinator {
       });
       const double el = std::chrono::duration<double>(Clock::now() - t0).count();
       Stop(true, "run complete");
-      std::fprintf(stderr,
-                   "[coordinator] done: %lld steps in %.3f s wall, %.1f us per coupling step, "
-                   "%lld re-sent STEPs, %lld dropped messages\n",
-                   static_cast<long long>(s_.num_steps), el, 1e6 * el / s_.num_steps,
-                   static_cast<long long>(resends_),
-                   static_cast<long long>(drops_.count() + bus_->rejected()));
+      std::fprintf(
+          stderr,
+          "[coordinator] done: %lld steps in %.3f s wall, %.1f us per coupling step, "
+          "%lld re-sent STEPs, %lld dropped messages\n",
+          static_cast<long long>(s_.num_steps - std::max<int64_t>(0, s_.resume_step)), el,
+          1e6 * el / static_cast<double>(s_.num_steps - std::max<int64_t>(0, s_.resume_step)),
+          static_cast<long long>(resends_),
+          static_cast<long long>(drops_.count() + bus_->rejected()));
       return 0;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "[coordinator] %s: %s\n", interrupted_ ? "stopping" : "error", e.what());
@@ -176,10 +179,12 @@ class Coordinator {
   void Steps(Progress progress) {
     const int64_t H = s_.horizon, last = s_.num_steps - 1;
     const auto timeout = std::chrono::milliseconds(s_.timeout_ms);
-    int64_t done = -1, granted = std::min(H - 1, last);
+    // A resumed run starts at its checkpoint (docs/checkpoint.md): the steps before are done.
+    const int64_t first = s_.resume_step > 0 ? s_.resume_step : 0;
+    int64_t done = first - 1, granted = std::min(first + H - 1, last);
     std::map<int64_t, Report> reports;  // steps done+1 .. granted
     int attempt = 0;
-    SendStep(0, granted, 0);
+    SendStep(first, granted, 0);
     auto deadline = Clock::now() + timeout;
     while (done < last) {
       const auto now = Clock::now();

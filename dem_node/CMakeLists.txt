@@ -1,7 +1,7 @@
 find_package(OpenMP REQUIRED)
 add_library(gleb_dem beam_surface.cpp block_scheduler.cpp compliant_contact_solver.cpp dem.cpp
             integrator_stability.cpp
-            integrator.cpp material.cpp neighbor.cpp pair_kernel.cpp placement.cpp slot_layout.cpp)
+            integrator.cpp dem_checkpoint.cpp material.cpp neighbor.cpp pair_kernel.cpp placement.cpp slot_layout.cpp)
 gleb_target_defaults(gleb_dem)
 target_link_libraries(gleb_dem PUBLIC Eigen3::Eigen gleb_common OpenMP::OpenMP_CXX)
 # The contact loop: -O3, sqrt without the errno branch, and selects that may evaluate both arms

@@ -67,6 +67,9 @@ class BandedCompliantSolver {
   ~BandedCompliantSolver();
   bool ok() const { return ok_; }
   int bandwidth() const { return band_; }
+  /// The last solve's beam answer, where the next one starts (part of a checkpoint).
+  Eigen::VectorXd& warm_start() { return y_; }
+  const Eigen::VectorXd& warm_start() const { return y_; }
   /// As CompliantContactSolver::Solve for laws that clamp the force at zero (no attraction),
   /// starting from the last solve's beam answer, to a residual of 1e-13 of its terms (or its
   /// roundoff floor below 1e-10; docs/coupling.md, "Many contacts"); false when 30 Newton

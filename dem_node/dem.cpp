@@ -1,4 +1,5 @@
 #include "dem_node/dem.hpp"
+#include "dem_node/dem_work.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -28,14 +29,6 @@ std::string Where(int disk, double t) {
 }
 
 }  // namespace
-
-/// One thread's scratch of a step (its own cache lines).
-struct alignas(64) DemSystem::Work {
-  double moved = 0;  ///< largest squared displacement of its disks since the list build
-  int cand = 0;      ///< disk–beam candidates of its block, in slots [base, base + cand)
-  int base = 0;
-  std::vector<ContactEvent> events;
-};
 
 /// One model combination of the registry (contact_registry.hpp), resolved once at setup: the
 /// disk–disk pair loop, the wall loop, the beam's contact kernels and laws, the rolling law.

@@ -19,7 +19,12 @@
 #include "dem_node/neighbor.hpp"
 #include "dem_node/pair_kernel.hpp"
 
-namespace gleb::dem {
+namespace gleb {
+namespace ckpt {
+class Writer;
+class Reader;
+}  // namespace ckpt
+namespace dem {
 
 struct ContactEvent {
   double time;
@@ -124,6 +129,11 @@ class DemSystem {
   /// Every open contact with the forces of the last DEM step, in a fixed order.
   std::vector<ContactRecord> Contacts() const;
   void SetCompliance(Eigen::MatrixXd G, double velocity_factor);
+  /// The whole state between two windows (checkpoints, dem_checkpoint.cpp): a system built
+  /// from the same scene and beam (with its compliance set) that loads it steps on bitwise as
+  /// this one would. Constants the constructor derives from the scene are not saved.
+  void Save(ckpt::Writer& w) const;
+  void Load(ckpt::Reader& r);
   bool has_compliance() const { return beam_.compliance.size() > 0; }
 
   /// The force loop of one model combination (defined in dem.cpp).
@@ -275,4 +285,5 @@ class DemSystem {
   int64_t steps_ = 0;
 };
 
-}  // namespace gleb::dem
+}  // namespace dem
+}  // namespace gleb

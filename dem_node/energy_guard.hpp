@@ -46,6 +46,21 @@ class EnergyGuard {
   /// Largest (E(t) - E(0) - allowance) / (K_max + floor) so far, and when.
   double worst() const { return worst_; }
   double worst_time() const { return worst_t_; }
+  /// Its whole state (checkpoints).
+  struct State {
+    int started = 0, has_e0 = 0;
+    double e0 = 0, weight = 0, floor = 0, ke_max = 0, overlap_max = 0, worst = 0, worst_t = 0;
+  };
+  State state() const {
+    return {started_,     e0_.has_value(), e0_.value_or(0.0), weight_, floor_, ke_max_,
+            overlap_max_, worst_,          worst_t_};
+  }
+  void set_state(const State& s) {
+    started_ = s.started != 0;
+    e0_ = s.has_e0 ? std::optional<double>(s.e0) : std::nullopt;
+    weight_ = s.weight, floor_ = s.floor, ke_max_ = s.ke_max, overlap_max_ = s.overlap_max;
+    worst_ = s.worst, worst_t_ = s.worst_t;
+  }
 
  private:
   bool started_ = false;

@@ -9,7 +9,12 @@
 #include "dem_node/aligned.hpp"
 #include "dem_node/contact_models.hpp"
 
-namespace gleb::dem {
+namespace gleb {
+namespace ckpt {
+class Writer;
+class Reader;
+}  // namespace ckpt
+namespace dem {
 
 class NeighborList {
  public:
@@ -39,6 +44,9 @@ class NeighborList {
   /// are in no CSR row: nothing gathers their forces, and their history is their own.
   int padded_pairs() const { return static_cast<int>(j_.size()); }
   int64_t builds() const { return builds_; }
+  /// Everything but the cell list's scratch (checkpoints: dem_checkpoint.cpp).
+  void Save(ckpt::Writer& w) const;
+  void Load(ckpt::Reader& r);
 
   std::vector<int> start_;  ///< CSR start per particle (size n + 1)
   // Per pair, padded_pairs() long:
@@ -60,4 +68,5 @@ class NeighborList {
   std::vector<int> cell_head_, cell_next_;
 };
 
-}  // namespace gleb::dem
+}  // namespace dem
+}  // namespace gleb

@@ -17,6 +17,7 @@
 
 #include "common/beam_dofs.hpp"
 #include "common/beam_interpolation.hpp"
+#include "common/checkpoint.hpp"
 #include "common/node_loop.hpp"
 #include "common/node_util.hpp"
 #include "dem_node/dem.hpp"
@@ -60,6 +61,7 @@ class DemNode : public NodeLoop {
   void OnStart() override {
     if (s_.needs_fem()) return;  // the DEM is built from BEAM_MODEL
     dem_ = std::make_unique<DemSystem>(s_, BeamGeometry{});
+    if (resume_pending_) return Restore();
     dem_->PlaceInitial(BeamKinematics{});
     placed_ = true;
     last_state_ = MakeState(0);
@@ -86,17 +88,59 @@ class DemNode : public NodeLoop {
     if (started()) return;
     // Until the run starts, every header re-sends what the others need from this node.
     if (dem_) PublishInitial();
-    if (Ready()) Status(node_status_t::READY, -1, "");
+    if (!Ready()) return;
+    if (resume_pending_) Restore();
+    Status(node_status_t::READY, -1, "");
+  }
+
+  /// The state of the checkpoint the run resumes at (docs/checkpoint.md), once the DEM is
+  /// built from the FEM's model (with its compliance, whose solver's warm start it holds).
+  void Restore() {
+    ckpt::Reader r(s_, s_.resume_step, kNode);
+    dem_->Load(r);
+    r.Vec("node.pending_events", &pending_events_);
+    const int has_lift = r.Scalar<int>("node.has_first_liftoff");
+    const double lift = r.Scalar<double>("node.first_liftoff");
+    first_liftoff_ = has_lift ? std::optional<double>(lift) : std::nullopt;
+    contacts_ = r.Scalar<int>("node.contacts");
+    window_react_ = r.Scalar<Reactions>("node.window_react");
+    max_overlap_ = r.Scalar<double>("node.max_overlap");
+    energy_.set_state(r.Scalar<EnergyGuard::State>("node.energy"));
+    const std::string impl = r.Str("node.implementation");
+    if (s_.needs_fem() && impl != implementation_)
+      throw std::runtime_error("checkpoint " + r.path() + ": written with FEM implementation '" +
+                               impl + "', this run's is '" + implementation_ + "'");
+    r.Done();
+    resume_pending_ = false;
+    placed_ = initial_load_sent_ = true;
+    Log("resumed from " + r.path() + " (t = " + std::to_string(s_.time(s_.resume_step)) + " s)");
+  }
+
+  /// The checkpoint at the boundary before window k (the state Restore reads).
+  void Checkpoint(int64_t k) {
+    ckpt::Writer w(s_, k, kNode);
+    dem_->Save(w);
+    w.Vec("node.pending_events", pending_events_);
+    w.Scalar("node.has_first_liftoff", static_cast<int>(first_liftoff_.has_value()));
+    w.Scalar("node.first_liftoff", first_liftoff_.value_or(0.0));
+    w.Scalar("node.contacts", contacts_);
+    w.Scalar("node.window_react", window_react_);
+    w.Scalar("node.max_overlap", max_overlap_);
+    w.Scalar("node.energy", energy_.state());
+    w.Str("node.implementation", implementation_);
+    w.Commit();
+    ckpt::Prune(s_, k, kNode);
   }
 
   bool Ready() const {
     if (!dem_) return false;
-    if (!s_.needs_fem()) return placed_;
+    if (!s_.needs_fem()) return placed_ || resume_pending_;
     if (s_.scheme.compliant_contact) {
       // A state with the free prediction but a model without compliance: the FEM sends its
       // model again with every HEADER (100 ms), so only after a second of it is this a FEM
       // without a step compliance; before, it is the order messages arrived in (or a replay).
-      if (beam_.count(0) && beam_.at(0).num_pred > 0 && !dem_->has_compliance()) {
+      const int64_t k0 = first_step();
+      if (beam_.count(k0) && beam_.at(k0).num_pred > 0 && !dem_->has_compliance()) {
         const auto now = std::chrono::steady_clock::now();
         if (!no_compliance_since_) no_compliance_since_ = now;
         if (now - *no_compliance_since_ > std::chrono::seconds(1))
@@ -105,10 +149,10 @@ class DemNode : public NodeLoop {
                                    implementation_ + "' has none");
         return false;
       }
-      return beam_.count(0) && beam_.at(0).num_pred == beam_.at(0).num_nodes &&
+      return beam_.count(k0) && beam_.at(k0).num_pred == beam_.at(k0).num_nodes &&
              dem_->has_compliance();
     }
-    return beam_.count(0) > 0;
+    return beam_.count(first_step()) > 0;
   }
 
   void OnModel(const BusMessage& m) {
@@ -144,9 +188,10 @@ class DemNode : public NodeLoop {
     g.x = bm.x;
     g.half_thickness = bm.half_thickness;
     g.velocity_factor = bm.velocity_factor;
-    g.compliance = std::move(G);
     num_nodes_ = bm.num_nodes;
     dem_ = std::make_unique<DemSystem>(s_, std::move(g));
+    // Set as a later model's would be (its banded solver too), whichever model came first.
+    if (G.size() > 0) dem_->SetCompliance(std::move(G), bm.velocity_factor);
     if (beam_.count(0)) PublishInitial();
   }
 
@@ -165,7 +210,8 @@ class DemNode : public NodeLoop {
   }
 
   void PublishInitial() {
-    if (!s_.needs_fem()) {  // no beam: no load at t = 0, the disks' state only
+    if (s_.resume_step > 0) return;  // the others have theirs from their checkpoints
+    if (!s_.needs_fem()) {           // no beam: no load at t = 0, the disks' state only
       Publish(kDemState, *last_state_);
       if (last_snap_ && last_snap_->step == 0) Publish(kContacts, *last_snap_);
       return;
@@ -252,12 +298,15 @@ class DemNode : public NodeLoop {
   void TryStep() {
     while (dem_ && placed_ && MayCompute(done_step() + 1)) {
       const int64_t s = done_step() + 1;
+      const bool ckpt = ckpt::IsCheckpointStep(s_, s) && s != s_.resume_step;
       if (!s_.needs_fem()) {
+        if (ckpt) Checkpoint(s);
         WindowDone(s, WindowAlone(s));
         continue;
       }
       auto it = beam_.find(s);
       if (it == beam_.end()) return;  // waits for BEAM_STATE s (the FEM re-sends on request)
+      if (ckpt) Checkpoint(s);
       Window(s, it->second);
     }
   }
@@ -334,6 +383,7 @@ class DemNode : public NodeLoop {
   Reactions window_react_;
   double max_overlap_ = 0;
   EnergyGuard energy_;
+  bool resume_pending_ = s_.resume_step > 0;  ///< Restore() is still to come
 };
 
 }  // namespace

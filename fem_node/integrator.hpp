@@ -35,6 +35,9 @@ class TimeIntegrator {
   virtual const Eigen::VectorXd& u() const = 0;
   virtual const Eigen::VectorXd& v() const = 0;
   virtual const Eigen::VectorXd& a() const = 0;
+  /// Every vector of its state that changes from step to step (after Init: checkpoints save
+  /// and restore them; the factorisations are Init's, from the constant matrices).
+  virtual std::vector<Eigen::VectorXd*> History() = 0;
 };
 
 /// Generalised-alpha family (Chung & Hulbert 1993, J. Appl. Mech. 60:371) on
@@ -64,6 +67,7 @@ class NewmarkFamily : public TimeIntegrator {
   double alpha_f() const { return af_; }
   double gamma() const { return gamma_; }
   double beta() const { return beta_; }
+  std::vector<Eigen::VectorXd*> History() override { return {&u_, &v_, &a_, &f_}; }
 
  private:
   void Advance(const Eigen::VectorXd& f_next, Eigen::VectorXd* u1, Eigen::VectorXd* v1,
@@ -121,6 +125,7 @@ class CentralDifference final : public TimeIntegrator {
   double VelocityFactor() const override { return 0.0; }
   double CriticalStep() const override { return dt_crit_; }
   double omega_max() const { return omega_max_; }
+  std::vector<Eigen::VectorXd*> History() override { return {&u_, &v_, &a_}; }
   const Eigen::VectorXd& u() const override { return u_; }
   const Eigen::VectorXd& v() const override { return v_; }
   const Eigen::VectorXd& a() const override { return a_; }
@@ -160,6 +165,7 @@ class ModalSuperposition final : public TimeIntegrator {
   Eigen::VectorXd omegas() const { return w2_.cwiseSqrt(); }
   const Eigen::VectorXd& modal_damping() const { return c_; }
   const Eigen::MatrixXd& modes() const { return Phi_; }
+  std::vector<Eigen::VectorXd*> History() override { return {&q_, &qd_, &qdd_, &u_, &v_, &a_}; }
 
  private:
   void Advance(const Eigen::VectorXd& f_next, Eigen::VectorXd* q1, Eigen::VectorXd* qd1,

@@ -11,6 +11,7 @@
 
 #include "common/beam_dofs.hpp"
 #include "common/beam_interpolation.hpp"
+#include "common/checkpoint.hpp"
 #include "common/node_loop.hpp"
 #include "common/node_util.hpp"
 #include "fem_node/beam.hpp"
@@ -76,8 +77,11 @@ class FemNode : public NodeLoop {
     u0_ = Eigen::VectorXd::Zero(model_.num_full_dof());
     if (s.beam.initial_state == "static")
       u0_ = model_.StaticSolve(gravity_ + model_.LoadVector(Loads(s.beam.initial_loads), 0.0));
-    if (!s.needs_dem()) InitIntegrator(Eigen::VectorXd::Zero(model_.num_full_dof()));
     MakeModel();
+    if (s.resume_step > 0)
+      Restore();
+    else if (!s.needs_dem())
+      InitIntegrator(Eigen::VectorXd::Zero(model_.num_full_dof()));
   }
 
  private:
@@ -131,6 +135,59 @@ class FemNode : public NodeLoop {
     FillCompliance();
     initialised_ = true;
     last_state_ = MakeState(0);
+  }
+
+  static void PutVec(ckpt::Writer& w, const std::string& name, const Eigen::VectorXd& v) {
+    w.Put(name, v.data(), static_cast<size_t>(v.size()));
+  }
+  static Eigen::VectorXd GetVec(ckpt::Reader& r, const std::string& name) {
+    std::vector<double> t;
+    r.Vec(name, &t);
+    return Eigen::Map<const Eigen::VectorXd>(t.data(), static_cast<Eigen::Index>(t.size()));
+  }
+
+  /// The checkpoint at the boundary before step k (docs/checkpoint.md): the integrator's
+  /// history, the load work, and the contact loads already in for steps from k on that were
+  /// computed before the boundary (load_lag 1: CONTACT_LOAD k-1).
+  void Checkpoint(int64_t k) {
+    ckpt::Writer w(s_, k, kNode);
+    w.Str("implementation", s_.beam.implementation);
+    PutVec(w, "initial_load", initial_load_);
+    for (const Eigen::VectorXd* v : integ_->History()) PutVec(w, "history", *v);
+    w.Scalar("load_work", load_work_);
+    PutVec(w, "applied_prev", applied_prev_);
+    std::vector<int64_t> steps;
+    for (const auto& [step, f] : loads_in_)
+      if (step < k) steps.push_back(step);
+    w.Vec("loads_in.steps", steps);
+    for (int64_t st : steps) PutVec(w, "loads_in", loads_in_.at(st));
+    w.Commit();
+    ckpt::Prune(s_, k, kNode);
+  }
+
+  void Restore() {
+    ckpt::Reader r(s_, s_.resume_step, kNode);
+    const std::string impl = r.Str("implementation");
+    if (impl != s_.beam.implementation)
+      throw std::runtime_error("checkpoint " + r.path() + ": written by FEM implementation '" +
+                               impl + "', this run's is '" + s_.beam.implementation + "'");
+    InitIntegrator(GetVec(r, "initial_load"));
+    for (Eigen::VectorXd* v : integ_->History()) {
+      Eigen::VectorXd x = GetVec(r, "history");
+      if (x.size() != v->size())
+        throw std::runtime_error("checkpoint " + r.path() + ": an integrator vector of " +
+                                 std::to_string(x.size()) + " values, this run's has " +
+                                 std::to_string(v->size()));
+      *v = x;
+    }
+    load_work_ = r.Scalar<double>("load_work");
+    applied_prev_ = GetVec(r, "applied_prev");
+    std::vector<int64_t> steps;
+    r.Vec("loads_in.steps", &steps);
+    for (int64_t st : steps) loads_in_[st] = GetVec(r, "loads_in");
+    r.Done();
+    last_state_ = MakeState(s_.resume_step);
+    Log("resumed from " + r.path() + " (t = " + std::to_string(s_.time(s_.resume_step)) + " s)");
   }
 
   void Predict(int64_t k, beam_state_t* b) const {
@@ -229,7 +286,7 @@ class FemNode : public NodeLoop {
     if (!initialised_) throw std::runtime_error("STEP before the initial contact load arrived");
     if (!AdmitStep(c)) return;
     // Before its first step the node has no cached reply: the DEM may have missed state 0.
-    if (c.attempt > 0 && done_step() < 0) Publish(kBeamState, *last_state_);
+    if (c.attempt > 0 && done_step() < first_step()) Publish(kBeamState, *last_state_);
     TryStep();
   }
 
@@ -247,6 +304,7 @@ class FemNode : public NodeLoop {
         if (it == loads_in_.end()) return;
         fc = it->second;
       }
+      if (ckpt::IsCheckpointStep(s_, s) && s != s_.resume_step) Checkpoint(s);
       Advance(s, need, fc);
     }
   }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/main_util.hpp"
 #include "common/stop_signal.hpp"
 
 int main(int argc, char** argv) {
@@ -28,9 +29,14 @@ int main(int argc, char** argv) {
                  "key=value override of the scene, validated like the file (repeatable), e.g. "
                  "--set coupling.window=1e-5 --set dem.integrator=velocity-verlet")
       ->allow_extra_args(false);
+  std::string resume;
+  app.add_option("--resume", resume,
+                 "continue an interrupted run from its checkpoint before window STEP (or "
+                 "'last'; output.checkpoint_interval, docs/checkpoint.md)");
   CLI11_PARSE(app, argc, argv);
   try {
-    const gleb::Scene s = gleb::LoadScene(scene_path, overrides);
+    gleb::Scene s = gleb::LoadScene(scene_path, overrides);
+    if (!resume.empty()) s.resume_step = gleb::ResumeStep(s, resume);
     if (s.output && !overwrite && std::filesystem::exists(s.output_file)) {
       std::fprintf(stderr,
                    "[gleb_inprocess] %s exists (a previous result): pass --overwrite to replace "

@@ -17,6 +17,9 @@
 #     --quiet           no progress lines
 #     --overwrite       replace an existing output file (else the run is refused); the run
 #                       writes to FILE's .partial.h5 and renames it only at a normal end
+#     --resume          continue an interrupted run from its last complete checkpoint
+#                       (output.checkpoint_interval; docs/checkpoint.md): the same scene file,
+#                       the result bitwise the uninterrupted run's
 set -uo pipefail
 # Ctrl-C must stop a run even when our parent ignores SIGINT (a non-interactive shell does so
 # for its background jobs, and bash cannot trap a signal ignored on entry): restore the
@@ -25,7 +28,7 @@ if [ -z "${GLEB_SIGNALS_RESET:-}" ]; then
   exec env --default-signal=INT,TERM GLEB_SIGNALS_RESET=1 bash "$0" "$@"
 fi
 here=$(cd "$(dirname "$0")/.." && pwd)
-build="$here/build"; inprocess=0; netns=1; record=""; quiet=0; spin=; overwrite=0
+build="$here/build"; inprocess=0; netns=1; record=""; quiet=0; spin=; overwrite=0; resume=0
 url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
 args=("$@")
 while [ $# -gt 0 ]; do
@@ -38,7 +41,8 @@ while [ $# -gt 0 ]; do
     --spin-us) spin="$2"; shift ;;
     --quiet) quiet=1 ;;
     --overwrite) overwrite=1 ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    --resume) resume=1 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     -*) echo "run_scene: unknown option $1" >&2; exit 2 ;;
     *) scene="$1" ;;
   esac
@@ -55,8 +59,14 @@ for b in coordinator fem_node dem_node logger_node gleb_inprocess gleb_summary; 
 done
 bin() { for d in "$build/$1" "$build/launch" "$build/tools"; do [ -x "$d/$1" ] && { echo "$d/$1"; return; }; done; }
 
-# Validate the whole scene before any node starts.
-check=$("$(bin coordinator)" --scene "$scene" --check) || exit 2
+# Validate the whole scene before any node starts (and find the checkpoint to resume at).
+rs=(); [ $resume -eq 1 ] && rs=(--resume last)
+check=$("$(bin coordinator)" --scene "$scene" --check "${rs[@]}") || exit 2
+if [ $resume -eq 1 ]; then
+  at=$(echo "$check" | sed -n 's/^resume: \([0-9]*\).*/\1/p')
+  rs=(--resume "$at")
+  [ -z "${GLEB_IN_NETNS:-}" ] && echo "run_scene: resuming at step $at $(echo "$check" | sed -n 's/^resume: [0-9]* //p')" >&2
+fi
 nodes=$(echo "$check" | sed -n 's/^nodes: //p')
 output=$(echo "$check" | sed -n 's/^output: //p')
 if [ -n "$output" ] && [ -e "$output" ]; then
@@ -74,7 +84,7 @@ summary() {
 if [ $inprocess -eq 1 ]; then
   q=(); [ $quiet -eq 1 ] && q=(--quiet)
   [ -n "$spin" ] && q+=(--spin-us "$spin")
-  q+=(--overwrite)  # checked above
+  q+=(--overwrite "${rs[@]}")  # checked above
   "$(bin gleb_inprocess)" "${q[@]}" "$scene"; rc=$?
   [ $rc -eq 0 ] && summary
   exit $rc
@@ -112,7 +122,7 @@ rid=$(od -An -N6 -tx1 /dev/urandom | tr -d ' \n')
 keydir=$(mktemp -d /tmp/gleb_key.XXXXXX) && chmod 700 "$keydir"
 head -c 32 /dev/urandom > "$keydir/key" && chmod 600 "$keydir/key"
 trap 'rm -rf "$keydir"' EXIT
-id=(--run-id "$rid" --key-file "$keydir/key")
+id=(--run-id "$rid" --key-file "$keydir/key" "${rs[@]}")
 
 if [ -n "$record" ]; then
   lcm-logger --lcm-url="$url" -f "$record" -q >/dev/null 2>&1 &

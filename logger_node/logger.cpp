@@ -19,6 +19,7 @@
 #include <set>
 
 #include "analysis/spectrum.hpp"
+#include "common/checkpoint.hpp"
 #include "common/h5.hpp"
 #include "common/node_loop.hpp"
 #include "common/node_util.hpp"
@@ -194,6 +195,25 @@ class LoggerNode : public NodeLoop {
   void Open() {
     std::filesystem::path p(s_.output_file);
     if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+    // A resumed run (docs/checkpoint.md) starts a new partial file from the rows the old one
+    // held at the checkpoint; the old one is kept under another name until they are copied.
+    const std::string src = partial_ + ".resume-src";
+    if (s_.checkpoint_every > 0 && s_.resume_step <= 0) {
+      // A run from t = 0: checkpoints of an earlier run of this output are stale (the nodes
+      // write theirs only after every node, this one included, is ready).
+      std::error_code ec;
+      std::filesystem::remove_all(ckpt::Dir(s_), ec);
+    }
+    if (s_.resume_step > 0) {
+      std::error_code ec;
+      if (std::filesystem::exists(partial_))
+        std::filesystem::rename(partial_, src, ec);
+      else if (!std::filesystem::exists(src))
+        throw std::runtime_error("cannot resume: the interrupted run's output " + partial_ +
+                                 " is gone (it holds the rows before the checkpoint)");
+      if (ec)
+        throw std::runtime_error("cannot rename " + partial_ + " to " + src + ": " + ec.message());
+    }
     // Written under a temporary name, renamed at a normal end (Finish): a failed or killed
     // run leaves its partial file beside any previous result, never over it.
     file_.emplace(h5::File::Create(partial_));
@@ -273,7 +293,84 @@ class LoggerNode : public NodeLoop {
       add("/events/kind", 0, "1 lift-off, 2 touch-down");
       add("/events/disk", 0, "disk index");
     }
+    if (s_.resume_step > 0) Restore(src);
     Flush();
+  }
+
+  /// The checkpoint after state k was written: every series' row count and what the logger
+  /// keeps in memory (the states written, the spectrum's samples); the file is flushed, so
+  /// its rows up to k are on disk.
+  void Checkpoint(int64_t k) {
+    Flush();
+    ckpt::Writer w(s_, k, kNode);
+    for (const auto& [name, series] : series_) {
+      w.Str("series", name);
+      w.Scalar("rows", series.rows());
+    }
+    w.Scalar("snapshots", snapshots_);
+    w.Scalar("disk_rows", disk_rows_);
+    const std::vector<int64_t> wrote(wrote_.begin(), wrote_.end());
+    w.Vec("wrote", wrote);
+    w.Scalar("last_k", last_k_);
+    w.Vec("mean_w", mean_w_);
+    w.Scalar("has_first_liftoff", static_cast<int>(first_liftoff_.has_value()));
+    w.Scalar("first_liftoff", first_liftoff_.value_or(0.0));
+    w.Commit();
+    ckpt::Prune(s_, k, kNode);
+  }
+
+  /// Copies the rows and snapshots of the checkpoint from the interrupted run's file `src`
+  /// into the new one and takes the logger's memory from the checkpoint; then removes src.
+  void Restore(const std::string& src) {
+    ckpt::Reader r(s_, s_.resume_step, kNode);
+    std::optional<h5::File> old;
+    try {
+      old.emplace(h5::File::Open(src));
+    } catch (const std::exception& e) {
+      throw std::runtime_error(std::string("cannot resume from ") + src + " (" + e.what() +
+                               "): the interrupted run's file is damaged");
+    }
+    const hid_t f = file_->id(), o = old->id();
+    for (auto& [name, series] : series_) {
+      const std::string got = r.Str("series");
+      if (got != name)
+        throw std::runtime_error("checkpoint " + r.path() + ": holds series " + got +
+                                 " where this run has " + name);
+      const int64_t rows = r.Scalar<int64_t>("rows");
+      std::vector<int64_t> dims;
+      const std::vector<double> v = h5::Read(o, name, &dims);
+      if (dims.empty() || dims[0] < rows)
+        throw std::runtime_error(src + ": " + name + " has " +
+                                 std::to_string(dims.empty() ? 0 : dims[0]) +
+                                 " rows, the checkpoint " + std::to_string(rows));
+      series.Append(v.data(), rows);
+    }
+    snapshots_ = r.Scalar<int>("snapshots");
+    if (snapshots_ > 0) {
+      h5::MakeGroups(f, "/chains");
+      for (int i = 0; i < snapshots_; ++i) {
+        char name[64];
+        std::snprintf(name, sizeof name, "/chains/snapshot_%04d", i);
+        if (H5Ocopy(o, name, f, name, H5P_DEFAULT, H5P_DEFAULT) < 0)
+          throw std::runtime_error(src + ": cannot copy " + name);
+      }
+    }
+    disk_rows_ = r.Scalar<int64_t>("disk_rows");
+    std::vector<int64_t> wrote;
+    r.Vec("wrote", &wrote);
+    wrote_ = std::set<int64_t>(wrote.begin(), wrote.end());
+    last_k_ = r.Scalar<int64_t>("last_k");
+    r.Vec("mean_w", &mean_w_);
+    const int has_lift = r.Scalar<int>("has_first_liftoff");
+    const double lift = r.Scalar<double>("first_liftoff");
+    first_liftoff_ = has_lift ? std::optional<double>(lift) : std::nullopt;
+    r.Done();
+    old.reset();
+    h5::WriteAttr(f, "/", "resumed_at_step", static_cast<double>(s_.resume_step));
+    std::error_code ec;
+    std::filesystem::remove(src, ec);
+    Log("resumed from " + r.path() + ": " + std::to_string(wrote_.size()) +
+        " states copied from the interrupted run's file");
   }
 
   void Append(const std::string& name, const std::vector<double>& row) {
@@ -328,6 +425,7 @@ class LoggerNode : public NodeLoop {
     if (s_.needs_dem()) dem_.erase(dem_.begin(), dem_.upper_bound(k));
     wrote_.insert(k);
     last_k_ = std::max(last_k_, k);
+    if (ckpt::IsCheckpointStep(s_, k) && k != s_.resume_step) Checkpoint(k);
     Status(k == 0 ? node_status_t::READY : node_status_t::CONFIRM, k == 0 ? -1 : k, "");
     if (k == 0) Status(node_status_t::CONFIRM, 0, "");
     return true;
@@ -465,6 +563,8 @@ class LoggerNode : public NodeLoop {
         throw std::runtime_error("cannot rename " + partial_ + " to " + s_.output_file + ": " +
                                  rn.message());
       where = s_.output_file;
+      std::error_code ec;
+      if (s_.checkpoint_every > 0) std::filesystem::remove_all(ckpt::Dir(s_), ec);  // done with
     } else {
       Log("the run did not end normally: its output stays in " + partial_ +
           " (marked incomplete); " + s_.output_file + " is untouched");
@@ -499,7 +599,9 @@ class LoggerNode : public NodeLoop {
   int64_t events_ = 0;
   std::set<int64_t> wrote_;
   int64_t last_k_ = -1;
-  int64_t issued_ = -1;  ///< the last step the coordinator has granted (its STEPs)
+  /// The last step the coordinator has granted (its STEPs); resumed: those before the
+  /// checkpoint.
+  int64_t issued_ = s_.resume_step > 0 ? s_.resume_step - 1 : -1;
   std::optional<double> first_liftoff_;
   std::string summary_;
   Clock::time_point last_flush_ = Clock::now();
