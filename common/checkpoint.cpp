@@ -17,6 +17,7 @@ namespace gleb::ckpt {
 namespace {
 
 constexpr char kMagic[8] = {'G', 'L', 'E', 'B', 'C', 'K', 'P', 'T'};
+constexpr char kEnd[8] = {'G', 'L', 'E', 'B', '_', 'E', 'N', 'D'};
 constexpr uint32_t kFormat = 1;
 
 std::string StepDir(const Scene& s, int64_t step) {
@@ -112,6 +113,10 @@ void Writer::Commit() {
   std::error_code ec;
   std::filesystem::create_directories(p.parent_path(), ec);
   const std::string tmp = path_ + ".tmp";
+  // The trailer: whoever reads the file knows it is whole.
+  const uint64_t body = buf_.size();
+  Append(kEnd, sizeof kEnd);
+  Append(&body, sizeof body);
   const auto fail = [&](const std::string& what) {
     const int e = errno;
     throw std::runtime_error("checkpoint: cannot " + what + " " + tmp + ": " + std::strerror(e));
@@ -143,6 +148,12 @@ Reader::Reader(const Scene& s, int64_t step, const std::string& node)
   buf_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   if (buf_.size() < 8 || std::memcmp(buf_.data(), kMagic, 8) != 0)
     Fail("not a gleb checkpoint file");
+  uint64_t body = 0;
+  if (buf_.size() >= 32) std::memcpy(&body, buf_.data() + buf_.size() - 8, 8);
+  if (buf_.size() < 32 || body != buf_.size() - 16 ||
+      std::memcmp(buf_.data() + body, kEnd, sizeof kEnd) != 0)
+    Fail("truncated or damaged (no trailer of a whole file)");
+  buf_.resize(body);
   at_ = 8;
   if (Scalar<uint32_t>("format") != kFormat) Fail("another checkpoint format");
   const std::string h = Str("scene_hash");
