@@ -4,6 +4,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <mutex>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -91,7 +94,7 @@ void Prune(const Scene& s, int64_t step, const std::string& node) {
 }
 
 Writer::Writer(const Scene& s, int64_t step, const std::string& node)
-    : path_(NodeFile(s, step, node)) {
+    : path_(NodeFile(s, step, node)), node_(node) {
   Append(kMagic, sizeof kMagic);
   Scalar("format", kFormat);
   Str("scene_hash", s.hash);
@@ -112,6 +115,7 @@ void Writer::Commit() {
   const std::filesystem::path p(path_);
   std::error_code ec;
   std::filesystem::create_directories(p.parent_path(), ec);
+  const auto t0 = std::chrono::steady_clock::now();
   const std::string tmp = path_ + ".tmp";
   // The trailer: whoever reads the file knows it is whole.
   const uint64_t body = buf_.size();
@@ -139,6 +143,14 @@ void Writer::Commit() {
   }
   ::close(fd);
   if (std::rename(tmp.c_str(), path_.c_str()) != 0) fail("rename");
+  static std::mutex mu;
+  static std::set<std::string> told;
+  std::lock_guard<std::mutex> lock(mu);
+  if (told.insert(node_).second)
+    std::fprintf(stderr, "[%s] checkpoint %s: %.3f MB in %.1f ms (written at every %s)\n",
+                 node_.c_str(), path_.c_str(), static_cast<double>(buf_.size()) / 1e6,
+                 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                 "output.checkpoint_interval");
 }
 
 Reader::Reader(const Scene& s, int64_t step, const std::string& node)

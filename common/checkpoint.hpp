@@ -57,6 +57,7 @@ class Writer {
   }
   void Str(const std::string& name, const std::string& v) { Put(name, v.data(), v.size()); }
   /// Writes the file (temporary name, fsync, rename); throws naming the path and errno.
+  /// Logs the first commit of each node of the process (its size and time) on stderr.
   void Commit();
 
  private:
@@ -66,7 +67,7 @@ class Writer {
     buf_.resize(at + bytes);
     if (bytes) std::memcpy(buf_.data() + at, p, bytes);
   }
-  std::string path_;
+  std::string path_, node_;
   std::vector<char> buf_;
 };
 
