@@ -5,6 +5,7 @@
 #include <openssl/evp.h>
 #include <openssl/params.h>
 #include <poll.h>
+#include <unistd.h>
 
 #include <lcm/lcm-cpp.hpp>
 #include <stdexcept>
@@ -38,7 +39,8 @@ void CheckSpin(std::chrono::microseconds spin, const std::string& where) {
 }
 
 /// Removes our own `spin_us=N` from the URL's options; returns the rest (what LCM sees).
-std::string TakeSpin(const std::string& url, std::optional<std::chrono::microseconds>* spin) {
+std::string TakeSpin(const std::string& url, std::optional<std::chrono::microseconds>* spin,
+                     BusFaults* faults) {
   const size_t q = url.find('?');
   if (q == std::string::npos) return url;
   std::string kept;
@@ -62,6 +64,25 @@ std::string TakeSpin(const std::string& url, std::optional<std::chrono::microsec
                                  std::to_string(kMaxSpin.count()) + ")");
       *spin = std::chrono::microseconds(us);
       CheckSpin(**spin, "bus URL '" + url + "'");
+    } else if (opt.rfind("fault_", 0) == 0 && opt.find('=') != std::string::npos) {
+      const std::string k = opt.substr(0, opt.find('=')), v = opt.substr(opt.find('=') + 1);
+      double x = -1;
+      size_t used = 0;
+      try {
+        x = std::stod(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      const bool seed = k == "fault_seed";
+      if (v.empty() || used != v.size() || !(x >= 0) || (!seed && x > 0.5) ||
+          (k != "fault_loss" && k != "fault_dup" && k != "fault_reorder" && !seed))
+        throw std::runtime_error("bus URL '" + url + "': '" + opt +
+                                 "' is not allowed: fault_loss, fault_dup, fault_reorder = a "
+                                 "probability 0 to 0.5, fault_seed = a whole number");
+      if (k == "fault_loss") faults->loss = x;
+      if (k == "fault_dup") faults->dup = x;
+      if (k == "fault_reorder") faults->reorder = x;
+      if (seed) faults->seed = static_cast<uint64_t>(x);
     } else if (!opt.empty()) {
       kept += (kept.empty() ? "" : "&") + opt;
     }
@@ -263,7 +284,9 @@ void Trampoline(const lcm::ReceiveBuffer* rbuf, const std::string& channel, BusC
 Bus::Bus(const std::string& url) : url_(url), core_(std::make_shared<BusCore>()) {
   CheckUrl(url);
   std::optional<std::chrono::microseconds> spin;
-  const std::string lcm_url = TakeSpin(url, &spin);
+  const std::string lcm_url = TakeSpin(url, &spin, &faults_);
+  // Each process its own fault stream (the nodes of one run share the URL).
+  rng_ = faults_.seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(getpid());
   const bool memq = url.rfind("memq://", 0) == 0;
   SetSpin(spin.value_or(memq ? kDefaultSpinMemq : kDefaultSpinUdpm));
   if (memq) return;  // the in-process bus: Publish delivers, nothing to read
@@ -338,6 +361,35 @@ void Bus::Publish(const std::string& channel, const uint8_t* data, size_t n) {
 
 void Bus::PublishLocked(const std::string& channel, const uint8_t* data, size_t n) {
   if (drop_ && drop_(channel, published_++)) return;
+  if (!faults_.any()) return SendLocked(channel, data, n);
+  // splitmix64: a uniform number in [0, 1) per message.
+  uint64_t z = (rng_ += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  const double u = static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+  if (u < faults_.loss) {
+    ++injected_;
+    return;
+  }
+  if (u < faults_.loss + faults_.reorder && !holding_) {
+    ++injected_;
+    holding_ = true;
+    held_channel_ = channel;
+    held_.assign(data, data + n);
+    return;
+  }
+  SendLocked(channel, data, n);
+  if (u >= faults_.loss + faults_.reorder && u < faults_.loss + faults_.reorder + faults_.dup) {
+    ++injected_;
+    SendLocked(channel, data, n);
+  }
+  if (holding_) {
+    holding_ = false;
+    SendLocked(held_channel_, held_.data(), held_.size());
+  }
+}
+
+void Bus::SendLocked(const std::string& channel, const uint8_t* data, size_t n) {
   if (n > (1u << 28)) throw std::runtime_error("message on " + channel + " exceeds LCM's 2^28 B");
   if (!core_->reads_lcm) {
     // In process: straight to the subscribed inboxes, in publish order (pub_mu_ is held).

@@ -72,6 +72,16 @@ class Inbox {
   std::shared_ptr<BusCore> core_;  ///< the bus it is subscribed on (null: a plain queue)
 };
 
+/// Network faults a bus injects into what it publishes (tests/faults): URL options
+/// `fault_loss=p`, `fault_dup=p`, `fault_reorder=p` (probabilities per message, 0 to 0.5) and
+/// `fault_seed=N`, ours like spin_us (LCM never sees them). A lost message is not sent; a
+/// duplicated one is sent twice; a reordered one is held and sent after the next one.
+struct BusFaults {
+  double loss = 0, dup = 0, reorder = 0;
+  uint64_t seed = 0;
+  bool any() const { return loss > 0 || dup > 0 || reorder > 0; }
+};
+
 class Bus {
  public:
   /// url: "memq://" (in process) or "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608";
@@ -109,6 +119,10 @@ class Bus {
   void SetSpin(std::chrono::microseconds spin);
   std::chrono::microseconds spin() const;
 
+  /// The faults this bus injects (URL options), and how many messages they have hit.
+  const BusFaults& faults() const { return faults_; }
+  int64_t injected() const { return injected_; }
+
   /// Fault injection for tests: messages for which `drop(channel, n)` is true (n counts the
   /// messages published so far) are not sent, as if the network had lost them.
   void SetDropFilter(std::function<bool(const std::string&, int64_t)> drop) {
@@ -118,6 +132,12 @@ class Bus {
 
  private:
   void PublishLocked(const std::string& channel, const uint8_t* data, size_t n);
+  void SendLocked(const std::string& channel, const uint8_t* data, size_t n);
+  BusFaults faults_;
+  uint64_t rng_ = 0;  ///< splitmix64 state (under pub_mu_)
+  std::string held_channel_;
+  std::vector<uint8_t> held_;  ///< a message held back by fault_reorder (under pub_mu_)
+  bool holding_ = false;
   std::string url_;
   std::shared_ptr<BusCore> core_;
   std::mutex pub_mu_;
@@ -126,6 +146,7 @@ class Bus {
   std::shared_ptr<class Hmac> pub_mac_;  ///< with a key: the publishing side's HMAC
   std::function<bool(const std::string&, int64_t)> drop_;
   int64_t published_ = 0;
+  int64_t injected_ = 0;
   std::thread watchdog_;
 };
 

@@ -82,7 +82,7 @@ std::optional<int> NodeLoop::Dispatch(const BusMessage& m) {
 
 int NodeLoop::OnStop(const step_cmd_t& c) {
   Status(node_status_t::DONE, done_step_, "stopped by the coordinator");
-  return c.ok ? 0 : 1;
+  return c.ok ? 0 : kExitStoppedByRun;
 }
 
 bool NodeLoop::AdmitStep(const step_cmd_t& c) {

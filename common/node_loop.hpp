@@ -21,6 +21,10 @@
 
 namespace gleb {
 
+/// A node's exit code after the coordinator's STOP with ok = 0: the run failed elsewhere (or
+/// was interrupted), not in this node; the launcher names only the node at fault.
+inline constexpr int kExitStoppedByRun = 4;
+
 class NodeLoop {
  public:
   struct Options {
@@ -56,7 +60,7 @@ class NodeLoop {
   /// A message on one of Options::channels (not decoded: use Decode<T>).
   virtual void OnMessage(const BusMessage& /*m*/) {}
   /// STOP of this run: the exit code. Default: STATUS DONE "stopped by the coordinator",
-  /// 0 if c.ok else 1.
+  /// 0 if c.ok else kExitStoppedByRun.
   virtual int OnStop(const step_cmd_t& c);
   /// Before the first wait, inside the error path of Run (open files here).
   virtual void OnStart() {}

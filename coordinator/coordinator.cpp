@@ -251,7 +251,11 @@ class Coordinator {
   std::runtime_error Silent(int64_t k, const Report& r) const {
     const bool need_log = s_.needs_logger() && s_.confirm && IsRecordStep(s_, k + 1);
     std::string who;
-    if (s_.needs_fem() && !r.fem) who += "fem_node";
+    // Under a serial scheme (load_lag 0) the FEM's step k waits for the DEM's load k: a
+    // silent DEM explains a silent FEM, and only the DEM is named (a stopped or hung dem_node
+    // was blamed on both).
+    const bool fem_waits = s_.needs_dem() && !r.dem && s_.scheme.load_lag == 0;
+    if (s_.needs_fem() && !r.fem && !fem_waits) who += "fem_node";
     if (s_.needs_dem() && !r.dem) who += std::string(who.empty() ? "" : ", ") + "dem_node";
     // The logger confirms from the others' data: blame it only when they did report.
     if (need_log && !r.log && who.empty()) who = "logger_node";

@@ -357,7 +357,9 @@ class DemNode : public NodeLoop {
       pending_events_.push_back(e);
     }
     StepDone(s);
-    Reply(kContactLoad, MakeLoad(s, r.load, r.beam_contacts));
+    // What the logger needs first, CONTACT_LOAD last: the coordinator sees the DEM's report
+    // of step s in CONTACT_LOAD, so a dem_node that stops in between (killed, SIGSTOP) is the
+    // one named, not the logger waiting for its state.
     if (IsRecordStep(s_, s + 1)) {
       last_state_ = MakeState(s + 1);
       Reply(kDemState, *last_state_);
@@ -366,6 +368,7 @@ class DemNode : public NodeLoop {
       last_snap_ = MakeSnapshot(s + 1);
       Reply(kContacts, *last_snap_);
     }
+    Reply(kContactLoad, MakeLoad(s, r.load, r.beam_contacts));
   }
 
   std::unique_ptr<DemSystem> dem_;

@@ -102,7 +102,7 @@ declare -A pid
 # the coordinator stop within ~0.1 s, the logger closing its file marked incomplete), then
 # SIGKILL to whatever is left after 1 s.
 stop_all() {
-  for n in "${!pid[@]}"; do kill -TERM "${pid[$n]}" 2>/dev/null; done
+  for n in "${!pid[@]}"; do kill -TERM "${pid[$n]}" 2>/dev/null; kill -CONT "${pid[$n]}" 2>/dev/null; done
   for _ in $(seq 1 20); do
     alive=0
     for n in "${!pid[@]}"; do kill -0 "${pid[$n]}" 2>/dev/null && alive=1; done
@@ -151,8 +151,12 @@ while kill -0 "$cpid" 2>/dev/null && [ -z "$fail" ]; do
     kill -0 "$p" 2>/dev/null && continue
     wait "$p"; r=$?
     unset "pid[$n]"; watch=${watch/ $n / }
+    # exit 4: stopped by the coordinator's STOP (ok = 0) after a failure elsewhere, which the
+    # coordinator names (docs/protocol.md).
+    # exit 3: the node's heartbeat ran out, no word from the coordinator: it is the one at fault.
     if [ $r -ge 128 ]; then fail="$fail $n(killed by signal $((r - 128)))";
-    elif [ $r -ne 0 ]; then fail="$fail $n(exit $r)"; fi
+    elif [ $r -eq 3 ]; then fail="$fail coordinator(silent: $n heard nothing from it for its heartbeat timeout)";
+    elif [ $r -ne 0 ] && [ $r -ne 4 ]; then fail="$fail $n(exit $r)"; fi
   done
   [ -z "$fail" ] && sleep 0.1
 done
@@ -170,7 +174,8 @@ unset "pid[coordinator]"
 # Every node ends when the coordinator stops it, or by its heartbeat timeout when the
 # coordinator has gone: bounded waits, then nothing is left running. After a failed
 # coordinator the nodes are stopped at once.
-[ $crc -ne 0 ] && for n in $watch; do kill -TERM "${pid[$n]}" 2>/dev/null; done
+# (SIGCONT too: a stopped node, SIGSTOP, would hold its SIGTERM until then.)
+[ $crc -ne 0 ] && for n in $watch; do kill -TERM "${pid[$n]}" 2>/dev/null; kill -CONT "${pid[$n]}" 2>/dev/null; done
 for n in $watch; do
   p=${pid[$n]}
   for _ in $(seq 1 150); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
@@ -180,7 +185,7 @@ for n in $watch; do
     continue
   fi
   wait "$p"; r=$?
-  if [ $crc -ne 0 ] && { [ $r -eq 143 ] || [ $r -eq 1 ]; }; then :;  # stopped with the run
+  if [ $crc -ne 0 ] && { [ $r -eq 143 ] || [ $r -eq 1 ] || [ $r -eq 4 ]; }; then :;  # stopped with the run
   elif [ $r -ge 128 ]; then fail="$fail $n(killed by signal $((r - 128)))";
   elif [ $r -ne 0 ]; then fail="$fail $n(exit $r)"; fi
   unset "pid[$n]"

@@ -149,7 +149,7 @@ class LoggerNode : public NodeLoop {
   int OnStop(const step_cmd_t& c) override {
     Finish(c.ok != 0);
     Status(node_status_t::DONE, last_k_, summary_);
-    return c.ok ? 0 : 1;
+    return c.ok ? 0 : kExitStoppedByRun;
   }
 
   void OnMessage(const BusMessage& m) override {

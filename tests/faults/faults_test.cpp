@@ -1,0 +1,197 @@
+// The fault-injection suite (issue 15): a run over udpm (launch/run_scene.sh, its own network
+// namespace) meets a network that loses, duplicates and reorders 1 % of the messages (injected
+// by every node's bus: URL options fault_*, common/bus.hpp), a node or the coordinator killed
+// (SIGKILL) or stopped (SIGSTOP) at a random time, and Ctrl-C to the launcher. Each case
+// asserts its outcome (the run completes with bitwise the clean run's datasets, or fails
+// naming only the node at fault), the time from the fault to the launcher's exit, and the
+// state the output is left in; the table is printed at the end.
+// Elsewhere: malformed and forged messages, replays, untagged writers and two runs of one
+// scene on one bus (tests/integration/cosim_test.cpp, tests/unit/wire_test.cpp, fuzz/);
+// kill, Ctrl-C and resume (restart_test.cpp).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <chrono>
+#include <random>
+#include <thread>
+
+#include "tests/faults/fault_util.hpp"
+
+namespace gleb {
+namespace {
+
+using namespace faults;  // NOLINT
+using Clock = std::chrono::steady_clock;
+
+const std::string kUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608";
+// 1000 windows of the validation scene with short timeouts: 50 ms x 10 tries before a silent
+// node is named.
+const std::vector<std::pair<std::string, std::string>> kEdits = {
+    {"duration = 1.0", "duration = 0.02"},
+    {"window = 1e-4", "window = 2e-5"},
+    {"timeout_ms = 1000", "timeout_ms = 50"},
+    {"max_tries = 8", "max_tries = 10"},
+    {"interval = 2e-4", "interval = 2e-5"}};
+constexpr double kBudget = 0.05 * 10;  // s: the coordinator's retries of one step
+
+struct Row {
+  std::string fault, outcome, exit_s, file;
+};
+std::vector<Row>& Table() {
+  static std::vector<Row> t;
+  return t;
+}
+
+std::string Fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", v);
+  return b;
+}
+
+struct Dirs {
+  std::string name;
+  fs::path root;
+};
+
+Dirs Make(std::string tag) {
+  for (char& c : tag)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  const std::string name = "ft_" + tag + "_" + std::to_string(getpid());
+  const fs::path root = fs::temp_directory_path() / name;
+  fs::remove_all(root);
+  WriteScene(root, "validation_balanced", name, kEdits);
+  return {name, root};
+}
+
+/// The clean run's datasets (once).
+const std::map<std::string, std::string>& Reference() {
+  static std::map<std::string, std::string> ref;
+  if (ref.empty()) {
+    const Dirs d = Make("clean");
+    const ShellRun r = Shell(Launch(d.root, "", d.name));
+    EXPECT_EQ(r.rc, 0) << r.out;
+    for (auto& [k, v] : Contents((d.root / "out" / (d.name + ".h5")).string()))
+      if (k.find('@') == std::string::npos) ref[k] = v;
+    fs::remove_all(d.root);
+  }
+  return ref;
+}
+
+/// A lossy network: the run completes, its datasets bitwise the clean run's.
+void Network(const std::string& tag, const std::string& opts) {
+  const auto& ref = Reference();
+  const Dirs d = Make(tag);
+  const auto t0 = Clock::now();
+  const ShellRun r = Shell(Launch(d.root, "--url '" + kUrl + opts + "'", d.name));
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  ASSERT_EQ(r.rc, 0) << r.out;
+  auto got = Contents((d.root / "out" / (d.name + ".h5")).string());
+  EXPECT_EQ(got["/@complete"], "1");
+  size_t same = 0;
+  for (const auto& [k, v] : ref) {
+    EXPECT_TRUE(got.count(k) && got[k] == v) << k << " differs under " << tag;
+    same += got.count(k) && got[k] == v;
+  }
+  const size_t at = r.out.find("re-sent STEPs");
+  std::string resent = "?";
+  if (at != std::string::npos) {
+    const size_t b = r.out.rfind(", ", at - 2);
+    resent = r.out.substr(b + 2, at - b - 3);
+  }
+  Table().push_back({tag,
+                     "completes, " + std::to_string(same) + "/" + std::to_string(ref.size()) +
+                         " datasets bitwise the clean run's, " + resent + " STEPs re-sent",
+                     Fmt(s) + " (whole run)", "complete = " + got["/@complete"]});
+  fs::remove_all(d.root);
+}
+
+TEST(Faults, OnePercentLoss) { Network("1 % loss", "&fault_loss=0.01&fault_seed=1"); }
+TEST(Faults, OnePercentDuplication) { Network("1 % duplication", "&fault_dup=0.01&fault_seed=2"); }
+TEST(Faults, OnePercentReordering) {
+  Network("1 % reordering", "&fault_reorder=0.01&fault_seed=3");
+}
+TEST(Faults, OnePercentOfEach) {
+  Network("1 % loss + dup + reorder",
+          "&fault_loss=0.01&fault_dup=0.01&fault_reorder=0.01&fault_seed=4");
+}
+
+/// Process `who` (a node, "coordinator" or "launcher") gets signal `sig` at a random time in
+/// the run; the launcher must exit `rc` within `limit` s naming `named` (if not empty).
+void Signal(const std::string& who, const std::string& sig, int rc, const std::string& named,
+            double limit) {
+  const Dirs d = Make(who + "_" + sig);
+  const std::string partial = (d.root / "out" / (d.name + ".partial.h5")).string();
+  std::mt19937 rng(static_cast<unsigned>(std::hash<std::string>()(who + sig)));
+  const int delay_ms = std::uniform_int_distribution<int>(50, 400)(rng);
+  ShellRun r{};
+  std::thread t([&] { r = Shell(Launch(d.root, "", d.name)); });
+  // The run has started once the logger's file is there; then a random delay.
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (!fs::exists(partial) && Clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+  const std::string pat =
+      who == "launcher" ? "^bash .*/run_scene.sh .*" : "[/]" + who + " --scene ";
+  const auto t0 = Clock::now();
+  Shell("pkill -" + sig + " -f '" + pat + d.name + ".toml'");
+  t.join();
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  Shell("pkill -KILL -f '[f]" + d.name.substr(1) + ".toml'");  // (nothing should be left)
+  EXPECT_EQ(r.rc, rc) << r.out;
+  EXPECT_LT(s, limit) << r.out;
+  // Who the launcher's and the coordinator's messages name: a node "FAILED: n(...)" or in the
+  // coordinator's error; the coordinator as "coordinator(...)" or killed ("exit 13x").
+  std::string blamed;
+  for (const std::string n : {"dem_node", "fem_node", "logger_node", "coordinator"}) {
+    const bool in = r.out.find(" " + n + "(") != std::string::npos ||
+                    r.out.find("error: " + n + " ") != std::string::npos ||
+                    r.out.find(", " + n + " did not report") != std::string::npos ||
+                    (n == "coordinator" && r.out.find("coordinator exit 13") != std::string::npos);
+    if (in) blamed += (blamed.empty() ? "" : ", ") + n;
+  }
+  if (!named.empty()) {
+    EXPECT_EQ(blamed, named) << r.out;
+  }
+  std::string file = "no partial file";
+  if (fs::exists(partial)) {
+    try {
+      auto c = Contents(partial);
+      file = "partial readable, complete = " + c["/@complete"] + ", " +
+             std::to_string(c["/beam/step"].size() / 8) + " beam rows";
+      EXPECT_EQ(c["/@complete"], "0");
+    } catch (const std::exception& e) {
+      file = std::string("partial unreadable (") + e.what() + ")";
+    }
+  }
+  EXPECT_FALSE(fs::exists(d.root / "out" / (d.name + ".h5"))) << "a failed run left a result";
+  Table().push_back({"SIG" + sig + " " + who + " after " + std::to_string(delay_ms) + " ms",
+                     "exit " + std::to_string(r.rc) + (blamed.empty() ? "" : ", names " + blamed),
+                     Fmt(s), file});
+  fs::remove_all(d.root);
+}
+
+// A killed process is seen by the launcher at once (it watches every node).
+TEST(Faults, KilledDemNode) { Signal("dem_node", "KILL", 1, "dem_node", 2.0); }
+TEST(Faults, KilledFemNode) { Signal("fem_node", "KILL", 1, "fem_node", 2.0); }
+TEST(Faults, KilledLogger) { Signal("logger_node", "KILL", 1, "logger_node", 2.0); }
+TEST(Faults, KilledCoordinator) { Signal("coordinator", "KILL", 1, "", 2.0); }
+// A stopped process is alive: the coordinator names the silent node after its retries of
+// one step (timeout_ms x max_tries), the launcher stops everything within 1 s after.
+TEST(Faults, StoppedDemNode) { Signal("dem_node", "STOP", 1, "dem_node", kBudget + 2.5); }
+TEST(Faults, StoppedFemNode) { Signal("fem_node", "STOP", 1, "fem_node", kBudget + 2.5); }
+TEST(Faults, StoppedLogger) { Signal("logger_node", "STOP", 1, "logger_node", kBudget + 2.5); }
+// A stopped coordinator: the nodes' heartbeat runs out (timeout_ms x (max_tries + 4) + 2 s).
+TEST(Faults, StoppedCoordinator) { Signal("coordinator", "STOP", 1, "", 0.05 * 14 + 2.0 + 2.5); }
+TEST(Faults, CtrlCToTheLauncher) { Signal("launcher", "INT", 130, "", 1.0); }
+TEST(Faults, SigtermToTheLauncher) { Signal("launcher", "TERM", 130, "", 1.0); }
+
+TEST(Faults, ZZTable) {
+  std::printf("\n| fault | outcome | time to exit (s) | file |\n|---|---|---|---|\n");
+  for (const Row& r : Table())
+    std::printf("| %s | %s | %s | %s |\n", r.fault.c_str(), r.outcome.c_str(), r.exit_s.c_str(),
+                r.file.c_str());
+}
+
+}  // namespace
+}  // namespace gleb
