@@ -47,10 +47,29 @@ void EnergyGuard::Check(const EnergySample& s, const std::string& implementation
         " J, floor included); the guard fires above " + Sci(kTolerance) +
         ". Beam, disks and contacts are passive, so this is a numerical instability, likely "
         "of beam.implementation = \"" +
-        implementation + "\" with coupling.scheme = \"" + scheme +
-        "\"; try beam.implementation = \"galerkin-newmark\" or \"generalized-alpha\" with "
-        "coupling.scheme = \"serial-compliant\" (stiff contacts), or a smaller coupling.window "
-        "(coupling.energy_guard = false turns this check off)");
+        implementation + "\" with coupling.scheme = \"" + scheme + "\"; " +
+        EnergyGuardAdvice(implementation, scheme) +
+        " (coupling.energy_guard = false turns this check off)");
+}
+
+std::string EnergyGuardAdvice(const std::string& implementation, const std::string& scheme) {
+  // Stable on stiff contacts (docs/coupling.md, "Energy guard"): the compliant scheme with a
+  // dissipative implementation. The advice names only what the scene does not already use.
+  const bool dissipative =
+      implementation == "galerkin-newmark" || implementation == "generalized-alpha";
+  const std::string smaller = "or a smaller coupling.window";
+  if (scheme != "serial-compliant") {
+    if (dissipative)
+      return "keep beam.implementation = \"" + implementation +
+             "\" and set coupling.scheme = \"serial-compliant\" (stiff contacts), " + smaller;
+    return "set coupling.scheme = \"serial-compliant\" (stiff contacts) with "
+           "beam.implementation = \"galerkin-newmark\" or \"generalized-alpha\", " +
+           smaller;
+  }
+  if (dissipative) return "try a smaller coupling.window or dem.dt";
+  return "set beam.implementation = \"galerkin-newmark\" or \"generalized-alpha\" "
+         "(dissipative; keep coupling.scheme = \"serial-compliant\"), " +
+         smaller;
 }
 
 EnergySample SampleEnergy(double t, const beam_state_t& b, const DemSystem& d, double g,

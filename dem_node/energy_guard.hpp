@@ -68,6 +68,10 @@ class EnergyGuard {
   double weight_ = 0, floor_ = 0, ke_max_ = 0, overlap_max_ = 0, worst_ = -1e300, worst_t_ = 0;
 };
 
+/// What the guard's message advises for a scene of this FEM implementation and coupling
+/// scheme: never the implementation or scheme the scene already uses.
+std::string EnergyGuardAdvice(const std::string& implementation, const std::string& scheme);
+
 /// The sample of beam state b and the disks of d at the same time t (gravity g, m/s^2).
 EnergySample SampleEnergy(double t, const beam_state_t& b, const DemSystem& d, double g,
                           double max_overlap);

@@ -98,5 +98,29 @@ TEST(EnergyGuard, ItsMessageNamesTheEnergiesTheImplementationAndTheScheme) {
   EXPECT_NE(msg.find("coupling.energy_guard = false"), std::string::npos) << msg;
 }
 
+// Issue 15, item 7: the advice never suggests what the scene already uses.
+TEST(EnergyGuard, ItsAdviceNeverSuggestsWhatTheSceneAlreadyUses) {
+  const char* impls[] = {"galerkin-newmark", "generalized-alpha", "newmark-average", "modal",
+                         "central-difference"};
+  const char* schemes[] = {"serial", "parallel", "serial-compliant"};
+  for (const char* i : impls)
+    for (const char* sc : schemes) {
+      const std::string a = EnergyGuardAdvice(i, sc);
+      SCOPED_TRACE(std::string(i) + " / " + sc + ": " + a);
+      const std::string qi = std::string("\"") + i + "\"", qs = std::string("\"") + sc + "\"";
+      // Named only to be kept, never as a suggestion.
+      const bool keeps_impl = a.rfind("keep beam.implementation = " + qi, 0) == 0;
+      const bool keeps_scheme = a.find("keep coupling.scheme = " + qs) != std::string::npos;
+      EXPECT_TRUE(keeps_impl || a.find(qi) == std::string::npos);
+      EXPECT_TRUE(keeps_scheme || a.find(qs) == std::string::npos);
+      EXPECT_FALSE(a.empty());
+    }
+  EXPECT_EQ(EnergyGuardAdvice("galerkin-newmark", "serial"),
+            "keep beam.implementation = \"galerkin-newmark\" and set coupling.scheme = "
+            "\"serial-compliant\" (stiff contacts), or a smaller coupling.window");
+  EXPECT_EQ(EnergyGuardAdvice("galerkin-newmark", "serial-compliant"),
+            "try a smaller coupling.window or dem.dt");
+}
+
 }  // namespace
 }  // namespace gleb::dem
