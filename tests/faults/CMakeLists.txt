@@ -12,4 +12,5 @@ gleb_add_test(NAME faults_test SOURCES faults_test.cpp LIBS gleb_common LABELS i
 target_include_directories(faults_test PRIVATE ${CMAKE_SOURCE_DIR})
 target_compile_definitions(faults_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                            GLEB_BUILD_DIR="${CMAKE_BINARY_DIR}")
-add_dependencies(faults_test coordinator fem_node dem_node logger_node gleb_summary)
+add_dependencies(faults_test coordinator fem_node dem_node logger_node gleb_summary gleb_test_forger)
+target_compile_definitions(faults_test PRIVATE GLEB_FORGER="$<TARGET_FILE:gleb_test_forger>")

@@ -5,14 +5,17 @@
 // asserts its outcome (the run completes with bitwise the clean run's datasets, or fails
 // naming only the node at fault), the time from the fault to the launcher's exit, and the
 // state the output is left in; the table is printed at the end.
-// Elsewhere: malformed and forged messages, replays, untagged writers and two runs of one
-// scene on one bus (tests/integration/cosim_test.cpp, tests/unit/wire_test.cpp, fuzz/);
+// Also here: a forger without the run's key (replays, altered and untagged messages) and two
+// launches of one scene on one bus. Elsewhere: malformed datagrams (every field, every message
+// type: tests/unit/wire_test.cpp, fuzz/, and a live node fed random bytes in
+// tests/conformance), forged steps the logger must not write (tests/integration/cosim_test.cpp),
 // kill, Ctrl-C and resume (restart_test.cpp).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cctype>
 #include <chrono>
+#include <cstdlib>
 #include <random>
 #include <thread>
 
@@ -185,6 +188,81 @@ TEST(Faults, StoppedLogger) { Signal("logger_node", "STOP", 1, "logger_node", kB
 TEST(Faults, StoppedCoordinator) { Signal("coordinator", "STOP", 1, "", 0.05 * 14 + 2.0 + 2.5); }
 TEST(Faults, CtrlCToTheLauncher) { Signal("launcher", "INT", 130, "", 1.0); }
 TEST(Faults, SigtermToTheLauncher) { Signal("launcher", "TERM", 130, "", 1.0); }
+
+/// The datasets of a finished run against the clean run's: how many agree bitwise.
+size_t SameAsClean(const std::string& h5) {
+  const auto& ref = Reference();
+  auto got = Contents(h5);
+  size_t same = 0;
+  for (const auto& [k, v] : ref) {
+    EXPECT_TRUE(got.count(k) && got[k] == v) << k << " differs in " << h5;
+    same += got.count(k) && got[k] == v;
+  }
+  EXPECT_EQ(got["/@complete"], "1") << h5;
+  return same;
+}
+
+const std::string kNetns =
+    "unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && ";
+
+// An adversary on the bus without the run's key: replays of what it hears (valid tags, old
+// steps), the same with a byte changed, and untagged copies advanced by one step
+// (tests/integration/forger.cpp), 3000 over 4 s while the run goes on.
+TEST(Faults, AForgerWithoutTheKey) {
+  const Dirs d = Make("forger");
+  const auto t0 = Clock::now();
+  const ShellRun r = Shell(
+      kNetns + "{ " + std::string(GLEB_FORGER) + " \"" + kUrl + "\" 4 3000 & } && " +
+      Launch(d.root, "--no-netns --url \"" + kUrl + "\"", d.name) + "; rc=$?; wait; exit $rc'");
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const size_t at = r.out.find("forger: sent ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const long sent = std::atol(r.out.c_str() + at + 13);
+  const std::string h5 = (d.root / "out" / (d.name + ".h5")).string();
+  const size_t same = SameAsClean(h5);
+  auto got = Contents(h5);
+  const size_t c = r.out.find(" re-sent STEPs, ");
+  const long coord = c == std::string::npos ? 0 : std::atol(r.out.c_str() + c + 16);
+  EXPECT_GT(sent, 30);
+  EXPECT_GT(std::atof(got["/@messages_dropped"].c_str()) + static_cast<double>(coord), 0.0);
+  Table().push_back({"forger without the key (" + std::to_string(sent) + " forged messages)",
+                     "completes, " + std::to_string(same) + "/" +
+                         std::to_string(Reference().size()) +
+                         " datasets bitwise the clean run's; dropped: logger " +
+                         got["/@messages_dropped"] + ", coordinator " + std::to_string(coord),
+                     Fmt(s) + " (whole run)", "complete = 1"});
+  fs::remove_all(d.root);
+}
+
+// Two launches of the same scene file at once on one bus: each draws its run id and key.
+TEST(Faults, TwoLaunchesOfOneSceneOnOneBus) {
+  const Dirs a = Make("twin_a"), b = Make("twin_b");
+  // The same scene text in both directories (same name and hash).
+  fs::copy_file(a.root / (a.name + ".toml"), b.root / (a.name + ".toml"));
+  const auto t0 = Clock::now();
+  const std::string la = Launch(a.root, "--no-netns", a.name),
+                    lb = Launch(b.root, "--no-netns", a.name);
+  const ShellRun r =
+      Shell(kNetns + "{ " + la + " > " + (a.root / "out.txt").string() + " 2>&1; echo $? > " +
+            (a.root / "rc").string() + "; } & { " + lb + " > " + (b.root / "out.txt").string() +
+            " 2>&1; echo $? > " + (b.root / "rc").string() + "; } & wait'");
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  ASSERT_EQ(r.rc, 0) << r.out;
+  size_t same = 0;
+  for (const fs::path& root : {a.root, b.root}) {
+    EXPECT_EQ(ReadTextFile((root / "rc").string()), "0\n")
+        << ReadTextFile((root / "out.txt").string());
+    same += SameAsClean((root / "out" / (a.name + ".h5")).string());
+  }
+  Table().push_back({"two launches of one scene at once, one bus",
+                     "both complete, " + std::to_string(same) + "/" +
+                         std::to_string(2 * Reference().size()) +
+                         " datasets bitwise the clean run's",
+                     Fmt(s) + " (both runs)", "complete = 1, both"});
+  fs::remove_all(a.root);
+  fs::remove_all(b.root);
+}
 
 TEST(Faults, ZZTable) {
   std::printf("\n| fault | outcome | time to exit (s) | file |\n|---|---|---|---|\n");

@@ -25,9 +25,8 @@ target_compile_definitions(dem_alone_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURC
                            GLEB_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(dem_alone_test coordinator dem_node logger_node gleb_summary gleb_analyze
                  gleb_inprocess)
-# An adversary on a run's bus (replays, altered and untagged messages), for cosim_test.
+# An adversary on a run's bus (replays, altered and untagged messages), for tests/faults.
 add_executable(gleb_test_forger forger.cpp)
 gleb_target_defaults(gleb_test_forger)
 target_link_libraries(gleb_test_forger PRIVATE PkgConfig::LCM)
-add_dependencies(cosim_test gleb_test_forger)
-target_compile_definitions(cosim_test PRIVATE GLEB_FORGER="$<TARGET_FILE:gleb_test_forger>")
+# (used by tests/faults/faults_test)

@@ -449,27 +449,7 @@ TEST(CoSimulation, ForgedStatesBeyondTheIssuedStepsAreDroppedNotRecorded) {
 // Issue 15: two launches of the same scene name on one bus (one network namespace, both with
 // --no-netns) used to share channels, and the second killed the first ("the coordinator runs
 // scene ..., this node loaded ..."). With a run id per launch both finish, bitwise alike.
-TEST(CoSimulation, TwoLaunchesOfOneSceneOnOneBusDoNotDisturbEachOther) {
-  const std::string a =
-      SceneCopy("validation_balanced", "twin", {{"duration = 1.0", "duration = 0.2"}});
-  // Same name, same physics, another output file (so another scene hash).
-  std::string tb = ReadTextFile(a);
-  tb = Replace(tb, "twin.h5", "twin_b.h5");
-  const std::string b = a.substr(0, a.size() - 5) + "_b.toml";
-  std::ofstream(b) << tb;
-  const std::string l = Launch() + "--no-netns ";
-  const ShellRun r = Shell(
-      "unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && "
-      "{ " +
-      l + a + " > " + a + ".out 2>&1; echo $? > " + a + ".rc; } & " + "{ " + l + b + " > " + b +
-      ".out 2>&1; echo $? > " + b + ".rc; } & wait'");
-  ASSERT_EQ(r.rc, 0) << r.out;
-  for (const std::string& p : {a, b})
-    EXPECT_EQ(ReadTextFile(p + ".rc"), "0\n") << ReadTextFile(p + ".out");
-  const auto da = Datasets(LoadScene(a).output_file), db = Datasets(LoadScene(b).output_file);
-  ASSERT_FALSE(da.empty());
-  for (const auto& [k, v] : da) EXPECT_TRUE(db.count(k) && db.at(k) == v) << k;
-}
+// Two launches of one scene on one bus, and a forger without the key: tests/faults/faults_test.
 
 // Issue 15: an existing output file is never replaced silently: the launch is refused
 // without --overwrite; with it, a run that fails (a node killed) leaves the previous file
@@ -507,31 +487,6 @@ TEST(CoSimulation, AnExistingOutputIsRefusedAndOnlyANormalEndReplacesIt) {
 // bounded to 3000 messages in 4 s, only into this test's own network namespace). The run
 // ends normally, its file equals an undisturbed in-process run bitwise, and the forgeries
 // are counted as dropped.
-TEST(CoSimulation, AForgerWithoutTheKeyCannotWriteIntoARun) {
-  // The whole 1 s scene: a few seconds of wall, overlapped by the forger's 4 s.
-  const std::string mp = SceneCopy("validation_balanced", "forgermp");
-  const std::string ip = SceneCopy("validation_balanced", "forgerip");
-  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
-  const ShellRun r =
-      Shell("unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && { " +
-            std::string(GLEB_FORGER) + " \"" + url + "\" 4 3000 & } && " + Launch() +
-            "--no-netns --url \"" + url + "\" " + mp + "; rc=$?; wait; exit $rc'");
-  ASSERT_EQ(r.rc, 0) << r.out;
-  ASSERT_EQ(InProcess(ip), 0);
-  const size_t at = r.out.find("forger: sent ");
-  ASSERT_NE(at, std::string::npos) << r.out;
-  const long sent = std::atol(r.out.c_str() + at + 13);
-  // Dropped by the logger (in the file) and by the coordinator (its summary line).
-  const double logger = Attr(LoadScene(mp).output_file, "messages_dropped");
-  const size_t c = r.out.find(" re-sent STEPs, ");
-  const long coordinator = c == std::string::npos ? 0 : std::atol(r.out.c_str() + c + 16);
-  std::printf("forger sent %ld; dropped: logger %g, coordinator %ld\n", sent, logger, coordinator);
-  EXPECT_GT(sent, 30);
-  ExpectSameDatasets(LoadScene(mp).output_file, LoadScene(ip).output_file);
-  EXPECT_EQ(Attr(LoadScene(mp).output_file, "complete"), 1.0);
-  EXPECT_GT(logger + static_cast<double>(coordinator), 0.0) << r.out;
-}
-
 TEST(CoSimulation, WithoutLoggerConfirmationLostStatesAreRecordedAsGaps) {
   const std::string sc = SceneCopy("validation_balanced", "gaps",
                                    {{"duration = 1.0", "duration = 0.02"},
