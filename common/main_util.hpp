@@ -1,5 +1,7 @@
 #pragma once
 /// The thin main() every node shares: options, the bus, one clear error line.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
@@ -53,6 +55,54 @@ inline int64_t ResumeStep(const Scene& s, const std::string& arg) {
   return k;
 }
 
+/// The memory a run of the scene takes on one machine, all its processes together, in bytes:
+/// measured peaks (gleb_inprocess, max RSS) fitted by 30 MB + 1.3 kB per disk (the DEM's
+/// arrays, the neighbour list, the DEM_STATE messages and the logger's copies: 21 MB for 159
+/// disks, 33 MB for 10 000, 70 MB for 40 000) + 36 dense matrices of the beam's DOFs
+/// (fem_node's M, C, K, factors and compliance, and the compliance in every BEAM_MODEL
+/// message: 178 MB for 500 elements, 1.1 GB for 1000).
+inline double MemoryEstimate(const Scene& s) {
+  const double disks = s.needs_dem() ? static_cast<double>(s.dem.disks.size()) : 0.0;
+  const double dof = s.needs_fem() ? 2.0 * (s.beam.elements + 1) : 0.0;
+  return 30e6 + 1.3e3 * disks + 36.0 * 8.0 * dof * dof;
+}
+
+/// Throws SceneError when MemoryEstimate exceeds the machine's physical memory, naming the
+/// keys that drive it.
+/// The memory a run may use (bytes): the machine's physical memory, less where the cgroup
+/// (/sys/fs/cgroup/memory.max) or $GLEB_MEMORY_LIMIT (bytes) says less.
+inline double MemoryAvailable() {
+  double have =
+      static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  const auto less = [&](const std::string& text) {
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (end != text.c_str() && v > 0 && (have <= 0 || v < have)) have = v;
+  };
+  if (FILE* f = std::fopen("/sys/fs/cgroup/memory.max", "r")) {
+    char b[64] = {0};
+    if (std::fgets(b, sizeof b, f)) less(b);  // "max": no limit
+    std::fclose(f);
+  }
+  if (const char* e = std::getenv("GLEB_MEMORY_LIMIT")) less(e);
+  return have;
+}
+
+inline void CheckMemory(const Scene& s) {
+  const double need = MemoryEstimate(s), have = MemoryAvailable();
+  if (have > 0 && need > have) {
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  ": a run of this scene needs about %.1f GB of memory (dem disks %zu, "
+                  "beam.elements %d: 1.3 kB per disk and 36 dense matrices of the beam's "
+                  "degrees of freedom), this machine has %.1f GB (physical memory, its cgroup's "
+                  "memory.max or $GLEB_MEMORY_LIMIT)",
+                  need / 1e9, s.needs_dem() ? s.dem.disks.size() : size_t{0},
+                  s.needs_fem() ? s.beam.elements : 0, have / 1e9);
+    throw SceneError(s.path + b);
+  }
+}
+
 /// Parses --scene/--url, loads the scene, builds the bus, runs `run`; returns the exit code.
 inline int NodeMain(const char* name, int argc, char** argv,
                     const std::function<int(Bus*, const Scene&)>& run) {
@@ -86,12 +136,14 @@ inline int NodeMain(const char* name, int argc, char** argv,
     Scene s = LoadScene(scene_path);
     if (!run_id.empty()) s.run_id = CheckedRunId(run_id);
     if (!resume.empty()) s.resume_step = ResumeStep(s, resume);
+    CheckMemory(s);
     if (check) {
       std::printf("scene %s: ok, run id %s, %lld steps\nnodes:%s%s%s\noutput: %s\n", s.path.c_str(),
                   s.run_id.c_str(), static_cast<long long>(s.num_steps),
                   s.needs_fem() ? " fem_node" : "", s.needs_dem() ? " dem_node" : "",
                   s.needs_logger() ? " logger_node" : "",
                   s.needs_logger() ? s.output_file.c_str() : "");
+      std::printf("memory: about %.0f MB (all processes)\n", MemoryEstimate(s) / 1e6);
       if (s.resume_step > 0)
         std::printf("resume: %lld (t = %.9g s)\n", static_cast<long long>(s.resume_step),
                     s.time(s.resume_step));

@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   try {
     gleb::Scene s = gleb::LoadScene(scene_path, overrides);
     if (!resume.empty()) s.resume_step = gleb::ResumeStep(s, resume);
+    gleb::CheckMemory(s);
     if (s.output && !overwrite && std::filesystem::exists(s.output_file)) {
       std::fprintf(stderr,
                    "[gleb_inprocess] %s exists (a previous result): pass --overwrite to replace "

@@ -14,3 +14,8 @@ target_compile_definitions(faults_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_D
                            GLEB_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(faults_test coordinator fem_node dem_node logger_node gleb_summary gleb_test_forger)
 target_compile_definitions(faults_test PRIVATE GLEB_FORGER="$<TARGET_FILE:gleb_test_forger>")
+gleb_add_test(NAME memory_estimate_test SOURCES memory_estimate_test.cpp LIBS gleb_common
+              CLI11::CLI11 LABELS integration)
+target_compile_definitions(memory_estimate_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           GLEB_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(memory_estimate_test gleb_inprocess)
