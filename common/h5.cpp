@@ -2,11 +2,14 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <stdexcept>
 
 namespace gleb::h5 {
@@ -14,6 +17,34 @@ namespace gleb::h5 {
 namespace {
 void Check(herr_t r, const std::string& what) {
   if (r < 0) throw std::runtime_error("HDF5: " + what);
+}
+
+/// A failed write to the file of `obj`: why, where the system can say (a full or read-only
+/// filesystem, a quota), so that a full disk does not read as a bare "HDF5: flush".
+void CheckWrite(herr_t r, const std::string& what, hid_t obj) {
+  if (r >= 0) return;
+  const int err = errno;  // what the driver's last write() set, if it was that
+  std::string why;
+  char name[4096] = {0};
+  if (H5Fget_name(obj, name, sizeof name) > 0) {
+    const std::filesystem::path dir = std::filesystem::path(name).parent_path();
+    struct statvfs st {};
+    if (statvfs(dir.empty() ? "." : dir.c_str(), &st) == 0) {
+      const double free_b = static_cast<double>(st.f_bavail) * static_cast<double>(st.f_frsize);
+      if (free_b < 1e6) {
+        char b[256];
+        std::snprintf(b, sizeof b,
+                      ": no space left on the device (%.0f kB free on the filesystem of %s)",
+                      free_b / 1e3, dir.empty() ? "." : dir.c_str());
+        why = b;
+      }
+    }
+    if (why.empty() &&
+        (err == ENOSPC || err == EDQUOT || err == EFBIG || err == EROFS || err == EIO))
+      why = std::string(": ") + std::strerror(err);
+    why += std::string(" (writing ") + name + ")";
+  }
+  throw std::runtime_error("HDF5: " + what + why);
 }
 hid_t CheckId(hid_t id, const std::string& what) {
   if (id < 0) throw std::runtime_error("HDF5: " + what);
@@ -48,8 +79,21 @@ std::string Why(const std::string& path, bool create) {
 }
 }  // namespace
 
+/// Once per process, before HDF5 is used: no error stack printed (we throw), and no clean-up
+/// of HDF5 at exit: after a close that failed (a full disk) HDF5 1.10's own clean-up at exit
+/// closes the file again and crashes (SIGSEGV in H5F__close_cb, seen here); every file is
+/// closed by File before that.
+static void Setup() {
+  static const bool done = [] {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    return true;
+  }();
+  (void)done;
+}
+
 File File::Create(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  Setup();
   // H5Fcreate truncates before it tries the lock: a file open elsewhere (a reader, or another
   // run writing it) would be emptied and then refused. Refuse it untouched instead.
   if (const std::string why = Locked(path, true); !why.empty())
@@ -58,15 +102,26 @@ File File::Create(const std::string& path) {
   return File(CheckId(id, id < 0 ? "cannot create " + path + Why(path, true) : ""));
 }
 File File::Open(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  Setup();
   const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   return File(CheckId(id, id < 0 ? "cannot open " + path + Why(path, false) : ""));
 }
-File::~File() { Close(); }
-void File::Flush() { Check(H5Fflush(id_, H5F_SCOPE_GLOBAL), "flush"); }
+void File::Flush() {
+  errno = 0;
+  CheckWrite(H5Fflush(id_, H5F_SCOPE_GLOBAL), "flush", id_);
+}
+File::~File() {
+  if (id_ >= 0) H5Fclose(id_);  // (errors: Close() reports them)
+}
 void File::Close() {
-  if (id_ >= 0) H5Fclose(id_);
+  if (id_ < 0) return;
+  // The last data and metadata go out here: a full disk now must not pass for a whole file.
+  errno = 0;
+  const herr_t f = H5Fflush(id_, H5F_SCOPE_GLOBAL);
+  const hid_t id = id_;
+  if (f < 0) CheckWrite(f, "flush before close", id);  // throws; the destructor still closes
   id_ = -1;
+  CheckWrite(H5Fclose(id), "close", id);
 }
 
 void MakeGroups(hid_t file, const std::string& path) {
@@ -153,7 +208,8 @@ void Write1D(hid_t file, const std::string& path, hid_t file_type, hid_t mem_typ
   hid_t ds =
       CheckId(H5Dcreate2(file, path.c_str(), file_type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
               "create " + path);
-  if (n) Check(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + path);
+  if (n)
+    CheckWrite(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + path, ds);
   H5Dclose(ds);
   H5Sclose(sp);
 }
@@ -213,13 +269,14 @@ void Series::Append(const double* rows, int64_t n) {
   if (n <= 0) return;
   const int rank = width_ > 0 ? 2 : 1;
   hsize_t dims[2] = {static_cast<hsize_t>(rows_ + n), static_cast<hsize_t>(width_)};
-  Check(H5Dset_extent(ds_, dims), "extend");
+  errno = 0;
+  CheckWrite(H5Dset_extent(ds_, dims), "extend", ds_);
   hid_t fs = H5Dget_space(ds_);
   hsize_t start[2] = {static_cast<hsize_t>(rows_), 0};
   hsize_t count[2] = {static_cast<hsize_t>(n), static_cast<hsize_t>(width_)};
   H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
   hid_t ms = H5Screate_simple(rank, count, nullptr);
-  Check(H5Dwrite(ds_, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, rows), "append");
+  CheckWrite(H5Dwrite(ds_, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, rows), "append", ds_);
   H5Sclose(ms);
   H5Sclose(fs);
   rows_ += n;

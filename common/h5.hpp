@@ -18,6 +18,8 @@ class File {
   ~File();
   hid_t id() const { return id_; }
   void Flush();
+  /// Flushes and closes; throws if either fails (naming a full disk), leaving the file to the
+  /// destructor, which closes it without a word.
   void Close();
 
  private:

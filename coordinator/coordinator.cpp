@@ -67,7 +67,11 @@ class Coordinator {
         }
       });
       const double el = std::chrono::duration<double>(Clock::now() - t0).count();
-      Stop(true, "run complete");
+      // A node that fails in closing (the logger's last write on a full disk) fails the run.
+      if (const std::string err = Stop(true, "run complete"); !err.empty()) {
+        std::fprintf(stderr, "[coordinator] error: %s\n", err.c_str());
+        return 1;
+      }
       std::fprintf(
           stderr,
           "[coordinator] done: %lld steps in %.3f s wall, %.1f us per coupling step, "
@@ -265,7 +269,10 @@ class Coordinator {
                               std::to_string(s_.timeout_ms) + " ms");
   }
 
-  void Stop(bool ok, const std::string& reason) {
+  /// Sends STOP until every node has answered DONE or ERROR (bounded); returns the first
+  /// ERROR ("node failed at step k: text"), or "".
+  std::string Stop(bool ok, const std::string& reason) {
+    std::string error;
     step_cmd_t c;
     c.step = -1;
     c.run_id = s_.run_id;
@@ -289,6 +296,8 @@ class Coordinator {
         // Not counted: the steps are over.
         const auto st = DecodeFor<node_status_t>(*m, s_.run_id, nullptr);
         if (st && (st->state == node_status_t::DONE || st->state == node_status_t::ERROR)) {
+          if (st->state == node_status_t::ERROR && error.empty() && !done.count(st->node))
+            error = st->node + " failed at step " + std::to_string(st->step) + ": " + st->text;
           done.insert(st->node);
           if (st->state == node_status_t::DONE && !st->text.empty() && ok)
             Log(kNode, st->node + ": " + st->text);
@@ -298,6 +307,7 @@ class Coordinator {
     }
     for (const auto& n : nodes_)
       if (!done.count(n)) Log(kNode, "no DONE from " + n + " after STOP");
+    return error;
   }
 
   int interrupted_ = 0;  ///< the stop signal that ended the steps (0: none)

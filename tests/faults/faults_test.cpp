@@ -264,6 +264,27 @@ TEST(Faults, TwoLaunchesOfOneSceneOnOneBus) {
   fs::remove_all(b.root);
 }
 
+// The output's filesystem fills up (a 64 kB tmpfs in a private mount namespace; root only):
+// the logger fails naming the cause, the run stops.
+TEST(Faults, TheOutputFilesystemFillsUp) {
+  const Dirs d = Make("disk_full");
+  fs::create_directories(d.root / "out");
+  if (Shell("unshare -m true").rc != 0) GTEST_SKIP() << "no mount namespace here (not root?)";
+  const auto t0 = Clock::now();
+  const ShellRun r = Shell("unshare -m bash -c 'mount -t tmpfs -o size=64k none " +
+                           (d.root / "out").string() + " && " + Launch(d.root, "", d.name) + "'");
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_NE(r.out.find("no space left on the device"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("error: logger_node failed"), std::string::npos) << r.out;
+  EXPECT_LT(s, 10.0);
+  Table().push_back({"output filesystem full (64 kB)",
+                     "exit " + std::to_string(r.rc) +
+                         ", names logger_node: \"no space left on the device\"",
+                     Fmt(s) + " (whole run)", "partial file on the full filesystem"});
+  fs::remove_all(d.root);
+}
+
 TEST(Faults, ZZTable) {
   std::printf("\n| fault | outcome | time to exit (s) | file |\n|---|---|---|---|\n");
   for (const Row& r : Table())
