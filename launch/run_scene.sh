@@ -119,10 +119,19 @@ rid=$(od -An -N6 -tx1 /dev/urandom | tr -d ' \n')
 # ... and a key of this launch only (32 random bytes in a file only we can read, removed at
 # the end): every message carries an HMAC-SHA256 tag under it, so nobody else on the bus can
 # write into the run (docs/protocol.md, "Authentication").
-keydir=$(mktemp -d /tmp/gleb_key.XXXXXX) && chmod 700 "$keydir"
-head -c 32 /dev/urandom > "$keydir/key" && chmod 600 "$keydir/key"
-trap 'rm -rf "$keydir"' EXIT
-id=(--run-id "$rid" --key-file "$keydir/key" "${rs[@]}")
+# With GLEB_RUN_KEY_FILE set, its key instead (a tool of yours on the run's bus that must be
+# heard; tests/faults: an insider sending malformed messages under the key).
+if [ -n "${GLEB_RUN_KEY_FILE:-}" ]; then
+  [ "$(stat -c %s "$GLEB_RUN_KEY_FILE" 2>/dev/null || echo 0)" -ge 16 ] || {
+    echo "run_scene: GLEB_RUN_KEY_FILE=$GLEB_RUN_KEY_FILE: not a key file of at least 16 bytes" >&2; exit 2; }
+  key=$GLEB_RUN_KEY_FILE
+else
+  keydir=$(mktemp -d /tmp/gleb_key.XXXXXX) && chmod 700 "$keydir"
+  head -c 32 /dev/urandom > "$keydir/key" && chmod 600 "$keydir/key"
+  trap 'rm -rf "$keydir"' EXIT
+  key=$keydir/key
+fi
+id=(--run-id "$rid" --key-file "$key" "${rs[@]}")
 
 if [ -n "$record" ]; then
   lcm-logger --lcm-url="$url" -f "$record" -q >/dev/null 2>&1 &

@@ -235,6 +235,43 @@ TEST(Faults, AForgerWithoutTheKey) {
   fs::remove_all(d.root);
 }
 
+// An insider with the run's key (a node with a bug): every malformed variant of every HEADER,
+// STATUS, BEAM_STATE, CONTACT_LOAD and DEM_STATE it hears, validly tagged, reaches the nodes'
+// decoders (string lengths -1 and 0, array sizes -1 and 2^31-1, a NaN, cut in half, 8 bytes
+// too many; tests/integration/forger.cpp): each is dropped and counted, and the run goes on.
+TEST(Faults, MalformedMessagesUnderTheRunsKey) {
+  const Dirs d = Make("malformed");
+  const std::string key = (d.root / "key").string();
+  Shell("head -c 32 /dev/urandom > " + key);
+  const auto t0 = Clock::now();
+  const ShellRun r = Shell(kNetns + "{ " + std::string(GLEB_FORGER) + " \"" + kUrl + "\" 4 20000 " +
+                           key + " & } && export GLEB_RUN_KEY_FILE=" + key + " && " +
+                           Launch(d.root, "--no-netns --url \"" + kUrl + "\"", d.name) +
+                           "; rc=$?; wait; exit $rc'");
+  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const size_t at = r.out.find("forger: sent ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const long sent = std::atol(r.out.c_str() + at + 13);
+  const std::string h5 = (d.root / "out" / (d.name + ".h5")).string();
+  const size_t same = SameAsClean(h5);
+  auto got = Contents(h5);
+  const size_t c = r.out.find(" re-sent STEPs, ");
+  const long coord = c == std::string::npos ? 0 : std::atol(r.out.c_str() + c + 16);
+  EXPECT_GT(sent, 300);
+  EXPECT_GT(std::atof(got["/@messages_dropped"].c_str()), 0.0);
+  EXPECT_GT(coord, 0);
+  // Dropped for what they are (the logs name the reasons), none thrown out of a node.
+  EXPECT_NE(r.out.find("dropped a message"), std::string::npos) << r.out;
+  Table().push_back({"malformed messages under the run's key (" + std::to_string(sent) + ")",
+                     "completes, " + std::to_string(same) + "/" +
+                         std::to_string(Reference().size()) +
+                         " datasets bitwise the clean run's; dropped: logger " +
+                         got["/@messages_dropped"] + ", coordinator " + std::to_string(coord),
+                     Fmt(s) + " (whole run)", "complete = 1"});
+  fs::remove_all(d.root);
+}
+
 // Two launches of the same scene file at once on one bus: each draws its run id and key.
 TEST(Faults, TwoLaunchesOfOneSceneOnOneBus) {
   const Dirs a = Make("twin_a"), b = Make("twin_b");
@@ -278,10 +315,10 @@ TEST(Faults, TheOutputFilesystemFillsUp) {
   EXPECT_NE(r.out.find("no space left on the device"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("error: logger_node failed"), std::string::npos) << r.out;
   EXPECT_LT(s, 10.0);
-  Table().push_back({"output filesystem full (64 kB)",
-                     "exit " + std::to_string(r.rc) +
-                         ", names logger_node: \"no space left on the device\"",
-                     Fmt(s) + " (whole run)", "partial file on the full filesystem"});
+  Table().push_back(
+      {"output filesystem full (64 kB)",
+       "exit " + std::to_string(r.rc) + ", names logger_node: \"no space left on the device\"",
+       Fmt(s) + " (whole run)", "partial file on the full filesystem"});
   fs::remove_all(d.root);
 }
 

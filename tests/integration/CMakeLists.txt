@@ -28,5 +28,5 @@ add_dependencies(dem_alone_test coordinator dem_node logger_node gleb_summary gl
 # An adversary on a run's bus (replays, altered and untagged messages), for tests/faults.
 add_executable(gleb_test_forger forger.cpp)
 gleb_target_defaults(gleb_test_forger)
-target_link_libraries(gleb_test_forger PRIVATE PkgConfig::LCM)
+target_link_libraries(gleb_test_forger PRIVATE PkgConfig::LCM OpenSSL::Crypto)
 # (used by tests/faults/faults_test)
