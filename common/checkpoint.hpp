@@ -82,7 +82,8 @@ class Reader {
     if (have != n)
       Fail("'" + name + "' holds " + std::to_string(have) + " values, this run has " +
            std::to_string(n));
-    std::memcpy(reinterpret_cast<char*>(p), Take(n * sizeof(T)), n * sizeof(T));
+    const char* src = Take(n * sizeof(T));
+    if (n) std::memcpy(reinterpret_cast<char*>(p), src, n * sizeof(T));
   }
   /// Resizes v to what the file holds.
   template <class V>
@@ -91,7 +92,8 @@ class Reader {
     static_assert(std::is_trivially_copyable_v<T>);
     const size_t n = Tag(name, sizeof(T));
     v->resize(n);
-    std::memcpy(reinterpret_cast<char*>(v->data()), Take(n * sizeof(T)), n * sizeof(T));
+    const char* src = Take(n * sizeof(T));
+    if (n) std::memcpy(reinterpret_cast<char*>(v->data()), src, n * sizeof(T));
   }
   template <class T>
   T Scalar(const std::string& name) {
