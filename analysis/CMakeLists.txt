@@ -12,3 +12,8 @@ target_link_libraries(gleb_analysis_ecb PUBLIC Eigen3::Eigen)
 add_library(gleb_damped_sine damped_sine.cpp ringing.cpp)
 gleb_target_defaults(gleb_damped_sine)
 target_link_libraries(gleb_damped_sine PUBLIC gleb_spectrum PRIVATE Eigen3::Eigen)
+# Lock-in amplitude and phase at a drive frequency, and the steady-state detector (forced
+# vibration).
+add_library(gleb_lockin lockin.cpp)
+gleb_target_defaults(gleb_lockin)
+target_link_libraries(gleb_lockin PRIVATE Eigen3::Eigen)
