@@ -189,8 +189,10 @@ const toml::table& SubTable(Tab& parent, const std::string& key, const std::stri
   return *n->as_table();
 }
 
+/// window, duration > 0: a drive must be resolved by the coupling window (20 windows per
+/// period at least) and a sweep must end within the run.
 LoadSpec ReadLoad(const toml::table& t, const std::string& name, const std::string& file,
-                  double beam_length) {
+                  double beam_length, double window = 0, double duration = 0) {
   Tab r(t, name, file);
   LoadSpec l;
   l.type = r.Str("type", "point", {"point", "uniform"});
@@ -198,6 +200,43 @@ LoadSpec ReadLoad(const toml::table& t, const std::string& name, const std::stri
   l.offset = r.Num("offset", 0.0, -kInf, kInf, "N or N/m");
   l.frequency = r.Num("frequency", 0.0, 0.0, kInf, "Hz");
   l.phase = r.Num("phase", 0.0, -kInf, kInf, "rad");
+  if (const toml::node* n = r.Node("sweep_frequencies")) {
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) r.Fail("sweep_frequencies", "must be an array of frequencies (Hz)");
+    for (const auto& e : *a) {
+      const std::optional<double> v = e.value<double>();
+      if (!v || !std::isfinite(*v) || *v <= 0)
+        r.Fail("sweep_frequencies", "must hold frequencies > 0 (Hz)");
+      l.sweep_frequencies.push_back(*v);
+    }
+    if (l.frequency != 0.0)
+      r.Fail("sweep_frequencies", "and frequency exclude each other: a sweep sets the frequency");
+    l.sweep_periods = static_cast<int>(r.Int("sweep_periods", std::nullopt, 4, 100000));
+    double t = 0;
+    for (double f : l.sweep_frequencies) {
+      l.sweep_start.push_back(t);
+      t += l.sweep_periods / f;
+    }
+  } else if (r.Node("sweep_periods")) {
+    r.Fail("sweep_periods", "needs sweep_frequencies");
+  }
+  if (window > 0) {
+    const bool sweep = !l.sweep_frequencies.empty();
+    double fmax = l.frequency;
+    for (double f : l.sweep_frequencies) fmax = std::max(fmax, f);
+    if (fmax > 0 && 1.0 / (fmax * window) < 20.0)
+      r.Fail(sweep ? "sweep_frequencies" : "frequency",
+             (sweep ? "holds " : "= ") + Fmt(fmax) + " Hz: a period of " +
+                 Fmt(1.0 / (fmax * window)) + " coupling windows (coupling.window = " +
+                 Fmt(window) + " s); the drive needs at least 20 windows per period: " +
+                 Fmt(1.0 / (20.0 * window)) + " Hz at most, or a smaller coupling.window");
+    if (sweep && duration > 0 && l.sweep_end() > duration * (1 + 1e-9))
+      r.Fail("sweep_frequencies",
+             "take " + Fmt(l.sweep_end()) + " s (" + std::to_string(l.sweep_periods) +
+                 " periods at each of " + std::to_string(l.sweep_frequencies.size()) +
+                 " frequencies), longer than run.duration = " + Fmt(duration) +
+                 " s: set run.duration to at least " + Fmt(l.sweep_end()) + " s");
+  }
   if (const toml::node* e = r.Node("envelope")) {
     const toml::array* a = e->as_array();
     if (!a) r.Fail("envelope", "must be an array of [time, amplitude] pairs");
@@ -220,7 +259,7 @@ LoadSpec ReadLoad(const toml::table& t, const std::string& name, const std::stri
 }
 
 std::vector<LoadSpec> ReadLoads(Tab& parent, const std::string& key, const std::string& file,
-                                double beam_length) {
+                                double beam_length, double window = 0, double duration = 0) {
   std::vector<LoadSpec> out;
   const toml::node* n = parent.Node(key);
   if (!n) return out;
@@ -229,7 +268,7 @@ std::vector<LoadSpec> ReadLoads(Tab& parent, const std::string& key, const std::
   int i = 0;
   for (const auto& e : *a)
     out.push_back(ReadLoad(*e.as_table(), parent.Full(key) + "[" + std::to_string(i++) + "]", file,
-                           beam_length));
+                           beam_length, window, duration));
   return out;
 }
 
@@ -329,10 +368,10 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
     b.gravity = r.Bool("gravity", true);
     b.initial_state = r.Str("initial_state", "straight", {"straight", "static"});
     b.initial_loads = ReadLoads(r, "initial_loads", path, b.length);
-    b.loads = ReadLoads(r, "loads", path, b.length);
+    b.loads = ReadLoads(r, "loads", path, b.length, s.window, s.duration);
     r.Done();
     for (const auto& l : b.initial_loads)
-      if (!l.envelope.empty() || l.frequency != 0.0)
+      if (!l.envelope.empty() || l.frequency != 0.0 || !l.sweep_frequencies.empty())
         throw SceneError(path + ": beam.initial_loads are constant: give only 'offset'");
   }
   if (top.Has("dem")) {  // [dem]

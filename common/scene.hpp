@@ -24,6 +24,17 @@ struct LoadSpec {
   std::vector<std::pair<double, double>> envelope;  ///< (t, amplitude), piecewise linear
   double frequency = 0.0;                           ///< Hz; 0: no sine factor
   double phase = 0.0;                               ///< rad
+  /// A stepped-sine sweep instead of `frequency` (docs/forced.md): the drive dwells
+  /// sweep_periods whole periods at each frequency in turn, phase-continuous (every dwell
+  /// starts at `phase`), and holds the last one after; sweep_start[i] is when dwell i starts.
+  std::vector<double> sweep_frequencies;
+  int sweep_periods = 0;
+  std::vector<double> sweep_start;
+  /// The end of the sweep's last dwell (s), 0 without a sweep.
+  double sweep_end() const {
+    return sweep_frequencies.empty() ? 0.0
+                                     : sweep_start.back() + sweep_periods / sweep_frequencies.back();
+  }
 };
 
 struct BeamSpec {

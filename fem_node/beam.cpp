@@ -114,7 +114,14 @@ double Load::Value(double t) const {
       env = span > 0 ? a.second + (b.second - a.second) * (t - a.first) / span : b.second;
     }
   }
-  const double s = frequency > 0 ? std::sin(2.0 * std::numbers::pi * frequency * t + phase) : 1.0;
+  double s = frequency > 0 ? std::sin(2.0 * std::numbers::pi * frequency * t + phase) : 1.0;
+  if (!sweep_frequencies.empty()) {
+    // The dwell t lies in (each starts at a whole number of periods: the drive is continuous).
+    const size_t i = static_cast<size_t>(
+        std::upper_bound(sweep_start.begin(), sweep_start.end(), t) - sweep_start.begin());
+    const size_t d = i == 0 ? 0 : i - 1;
+    s = std::sin(2.0 * std::numbers::pi * sweep_frequencies[d] * (t - sweep_start[d]) + phase);
+  }
   return offset + env * s;
 }
 

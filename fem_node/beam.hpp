@@ -45,6 +45,9 @@ struct Load {
   std::vector<std::pair<double, double>> envelope;
   double frequency = 0.0;  ///< Hz
   double phase = 0.0;      ///< rad
+  /// A stepped-sine sweep instead (LoadSpec): s(t) = sin(2 pi f_i (t - start_i) + phase) in
+  /// dwell i, the last frequency held after the last dwell.
+  std::vector<double> sweep_frequencies, sweep_start;
   double Value(double t) const;
 };
 

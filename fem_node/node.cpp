@@ -54,6 +54,8 @@ std::vector<Load> Loads(const std::vector<LoadSpec>& in) {
     o.envelope = l.envelope;
     o.frequency = l.frequency;
     o.phase = l.phase;
+    o.sweep_frequencies = l.sweep_frequencies;
+    o.sweep_start = l.sweep_start;
     out.push_back(o);
   }
   return out;

@@ -43,3 +43,7 @@ gleb_target_defaults(gleb_export)
 target_link_libraries(gleb_export PRIVATE gleb_common CLI11::CLI11 VTK::CommonCore
                       VTK::CommonDataModel VTK::IOXML)
 vtk_module_autoinit(TARGETS gleb_export MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
+# The resonance curve of a stepped-sine run (docs/forced.md).
+add_executable(gleb_sweep sweep.cpp)
+gleb_target_defaults(gleb_sweep)
+target_link_libraries(gleb_sweep PRIVATE gleb_lockin gleb_common CLI11::CLI11)
