@@ -11,8 +11,9 @@ Studies:
 Each run goes through build/launch/gleb_inprocess (every node as a thread, bitwise the same
 numbers as the multi-process run) and writes DIR/runs/NAME.h5, first as NAME.part.h5, renamed
 only when the run ended normally and the file says complete = 1: a run whose NAME.h5 is
-complete and was made from the same scene text is not run again, so a study stopped by Ctrl-C
-or a crash picks up where it was. A run that fails (a guard stopped it, a node died) is named
+complete and was made from the same scene text is not run again, and a run stopped in the
+middle goes on from its last checkpoint (every 0.25 s of simulated time; docs/checkpoint.md),
+so a study stopped by Ctrl-C or a crash picks up where it was. A run that fails (a guard stopped it, a node died) is named
 in the report and the exit code (1); the other runs still finish; nothing already written is
 removed. --quick runs the same pipeline on four shortened runs (the 159- and 318-disk layers,
 both kinds, with rolling resistance; every time in the scene scaled by QUICK_SCALE) for CI.
@@ -67,6 +68,7 @@ class Run:
         self.name, self.text, self.kind = name, text, kind
         self.disks, self.roll, self.duration = disks, roll, duration
         self.status, self.wall, self.t, self.message, self.size = "pending", None, 0.0, "", None
+        self.resumed = False
         self.proc, self.log, self.start = None, None, None
 
 
@@ -134,11 +136,43 @@ def h5_complete(path):
         return False, None
 
 
+# Simulated seconds between a run's checkpoints (docs/checkpoint.md); the environment's
+# GLEB_STUDY_CHECKPOINT_S instead (tests: the quick runs are shorter).
+CHECKPOINT_S = float(os.environ.get("GLEB_STUDY_CHECKPOINT_S", "0.25"))
+
+
+def checkpoint_interval(text):
+    """The multiple of output.interval nearest CHECKPOINT_S (the scene's rule), or None when
+    the scene has no output interval to go by."""
+    m = re.search(r'^\[output\]\n(?:(?!^\[).*\n)*?^interval = ([0-9.eE+-]+)', text, flags=re.M)
+    if not m:
+        return None
+    step = float(m.group(1))
+    return step * max(1, round(CHECKPOINT_S / step))
+
+
 def scene_for_run(run, out):
-    """The run's scene text with its output file at DIR/runs/NAME.part.h5."""
+    """The run's scene text with its output file at DIR/runs/NAME.part.h5 and checkpoints
+    every CHECKPOINT_S (so that a run stopped in the middle goes on from its last one)."""
     part = os.path.join(out, "runs", run.name + ".part.h5")
-    text = re.sub(r'^file = ".*"$', f'file = "{part}"', run.text, flags=re.M)
+    ck = checkpoint_interval(run.text)
+    repl = f'file = "{part}"' + (f"\ncheckpoint_interval = {ck!r}" if ck else "")
+    text = re.sub(r'^file = ".*"$', lambda _m: repl, run.text, count=1, flags=re.M)
     return text, part
+
+
+def resumable(run, out, text):
+    """True if the run has a complete checkpoint of this scene text's run beside its partial
+    output: every node's file in one step_K directory (the nodes check the rest)."""
+    base = os.path.join(out, "runs", run.name + ".part")
+    if not os.path.exists(base + ".partial.h5"):
+        return False
+    nodes = ["logger_node"] + (["fem_node"] if "[beam]" in text else []) + \
+        (["dem_node"] if "[dem]" in text or "[dem." in text else [])
+    for d in glob.glob(base + ".ckpt/step_*"):
+        if all(os.path.exists(os.path.join(d, n + ".ckpt")) for n in nodes):
+            return True
+    return False
 
 
 def _wall_path(out, name):
@@ -167,8 +201,15 @@ def start(run, out, runner):
         f.write(text)
     if os.path.exists(part):
         os.remove(part)  # an interrupted attempt: never a finished result (that is NAME.h5)
-    run.log = open(os.path.join(out, "runs", run.name + ".log"), "w")
-    run.proc = subprocess.Popen([runner, scene], stdout=run.log, stderr=subprocess.PIPE,
+    # A run stopped in the middle (Ctrl-C, a crash) goes on from its last checkpoint; its
+    # result is bitwise the uninterrupted one (docs/checkpoint.md).
+    args = [runner, "--resume", "last", scene] if resumable(run, out, text) else [runner, scene]
+    run.resumed = len(args) > 2
+    run.log = open(os.path.join(out, "runs", run.name + ".log"), "a" if run.resumed else "w")
+    if run.resumed:
+        print(f"[gleb_study] {run.name}: resuming from its last checkpoint", flush=True)
+        run.message = "resumed from its last checkpoint (the wall time is the resumed part's)"
+    run.proc = subprocess.Popen(args, stdout=run.log, stderr=subprocess.PIPE,
                                 text=True, start_new_session=True)
     os.set_blocking(run.proc.stderr.fileno(), False)
     run.status, run.start, run.t = "running", time.time(), 0.0

@@ -3,15 +3,18 @@
 argv: path of build/tools/gleb_study, an output folder (emptied first).
 Checks: exit 0; every run complete; report.md and report.json written; every number of the
 report finite; every figure exists and is not blank (its pixels vary); a second invocation
-reruns nothing (every run 'skipped'); an unknown study, a pattern that matches nothing and an
+reruns nothing (every run 'skipped'); a study stopped in the middle of a run resumes it from its
+checkpoint to the same numbers; an unknown study, a pattern that matches nothing and an
 output folder that cannot be written are refused with exit 2 and a message naming them.
 """
 import json
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import matplotlib.image as mpimg
 import numpy as np
@@ -59,6 +62,33 @@ check(rc2 == 0 and all(r["status"] == "skipped" for r in rep2["runs"]),
 walls1 = {r["name"]: r["wall_s"] for r in rep["runs"]}
 check(all(r["wall_s"] is not None and r["wall_s"] == walls1[r["name"]] for r in rep2["runs"]),
       "the second report keeps each run's wall time from the first")
+# A run stopped in the middle goes on from its last checkpoint, to the same numbers.
+out2 = out + "_resume"
+shutil.rmtree(out2, ignore_errors=True)
+env = dict(os.environ, GLEB_STUDY_CHECKPOINT_S="0.01")
+p = subprocess.Popen([tool, "paper", "--quick", "--only", "free_159_roll", "--out", out2],
+                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+ck = os.path.join(out2, "runs", "free_159_roll.part.ckpt", "step_5000")
+for _ in range(1200):  # 60 s at most
+    if all(os.path.exists(os.path.join(ck, n + ".ckpt"))
+           for n in ("dem_node", "fem_node", "logger_node")) or p.poll() is not None:
+        break
+    time.sleep(0.05)
+p.send_signal(signal.SIGINT)
+p.communicate(timeout=60)
+check(not os.path.exists(os.path.join(out2, "runs", "free_159_roll.h5")),
+      "the study stopped in the middle of its run (after its checkpoint at t = 0.01 s)")
+p6 = subprocess.run([tool, "paper", "--quick", "--only", "free_159_roll", "--out", out2],
+                    capture_output=True, text=True, timeout=280, env=env)
+log6 = p6.stdout + p6.stderr
+check(p6.returncode == 0 and "free_159_roll: resuming from its last checkpoint" in log6,
+      "the rerun resumes the run from its checkpoint")
+rep6 = json.load(open(os.path.join(out2, "report.json")))
+a = [r for r in rep["runs"] if r["name"] == "free_159_roll"][0]
+b = [r for r in rep6["runs"] if r["name"] == "free_159_roll"][0]
+check(b["status"] == "done" and all(a[k] == b[k] for k in ("f1", "decay", "highest_midspan_m")),
+      f"the resumed run's numbers are the uninterrupted one's (f1 {b.get('f1')} vs {a['f1']})")
+shutil.rmtree(out2, ignore_errors=True)
 rc3, log3 = run("nosuch", "--out", out)
 check(rc3 == 2 and "unknown study 'nosuch'" in log3, "unknown study refused")
 rc4, log4 = run("paper", "--quick", "--only", "zzz*", "--out", out)
