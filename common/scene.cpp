@@ -225,11 +225,12 @@ LoadSpec ReadLoad(const toml::table& t, const std::string& name, const std::stri
     double fmax = l.frequency;
     for (double f : l.sweep_frequencies) fmax = std::max(fmax, f);
     if (fmax > 0 && 1.0 / (fmax * window) < 20.0)
-      r.Fail(sweep ? "sweep_frequencies" : "frequency",
-             (sweep ? "holds " : "= ") + Fmt(fmax) + " Hz: a period of " +
-                 Fmt(1.0 / (fmax * window)) + " coupling windows (coupling.window = " +
-                 Fmt(window) + " s); the drive needs at least 20 windows per period: " +
-                 Fmt(1.0 / (20.0 * window)) + " Hz at most, or a smaller coupling.window");
+      r.Fail(
+          sweep ? "sweep_frequencies" : "frequency",
+          (sweep ? "holds " : "= ") + Fmt(fmax) + " Hz: a period of " + Fmt(1.0 / (fmax * window)) +
+              " coupling windows (coupling.window = " + Fmt(window) +
+              " s); the drive needs at least 20 windows per period: " + Fmt(1.0 / (20.0 * window)) +
+              " Hz at most, or a smaller coupling.window");
     if (sweep && duration > 0 && l.sweep_end() > duration * (1 + 1e-9))
       r.Fail("sweep_frequencies",
              "take " + Fmt(l.sweep_end()) + " s (" + std::to_string(l.sweep_periods) +
@@ -327,9 +328,8 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
                            "(lengthen the window or shorten the run)");
     s.num_steps = static_cast<int64_t>(std::llround(n));
     if (std::fabs(n - static_cast<double>(s.num_steps)) > 1e-6 * n || s.num_steps < 1)
-      throw SceneError(path + ": run.duration = " + Fmt(s.duration) +
-                       " s is not a whole number of coupling windows (coupling.window = " +
-                       Fmt(s.window) + " s)");
+      r.Fail("window", "= " + Fmt(s.window) + " s: run.duration = " + Fmt(s.duration) +
+                           " s is not a whole number of coupling windows");
   }
   s.has_beam = top.Has("beam");  // none: a DEM-only scene (disks on a rigid floor)
   if (!s.has_beam && !top.Has("dem"))
@@ -455,7 +455,7 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
         d.disks =
             GenerateLayer(ly, s.domain_width(), s.has_beam ? s.beam.thickness / 2 : d.floor_y);
       } catch (const std::exception& e) {
-        throw SceneError(path + ": [dem.layer] " + e.what());
+        l.Fail("radius", std::string("(") + e.what() + ")");
       }
     }
     const toml::node* dn = r.Node("disks");
@@ -512,9 +512,8 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
     double n = s.window / d.dt;
     s.substeps = static_cast<int>(std::llround(n));
     if (std::fabs(n - s.substeps) > 1e-9 * n || s.substeps < 1)
-      throw SceneError(path + ": coupling.window = " + Fmt(s.window) +
-                       " s is not a whole number of DEM steps (dem.dt = " + Fmt(d.dt) +
-                       " s): make window = n * dt");
+      r.Fail("dt", "= " + Fmt(d.dt) + " s: coupling.window = " + Fmt(s.window) +
+                       " s is not a whole number of DEM steps: make window = n * dt");
     if (s.beam.theory != "euler-bernoulli")
       throw SceneError(path + ": beam.theory = \"" + s.beam.theory +
                        "\" cannot carry disks ([dem]): dem_node interpolates the beam surface "
@@ -575,11 +574,12 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
       const double k = snap_dt / s.window;
       s.snapshot_every = std::llround(k);
       if (s.snapshot_every < 1 || std::fabs(k - s.snapshot_every) > 1e-6 * k)
-        throw SceneError(path + ": output.snapshot_interval = " + Fmt(snap_dt) +
-                         " s is not a whole number of coupling windows");
+        r.Fail("snapshot_interval",
+               "= " + Fmt(snap_dt) + " s is not a whole number of coupling windows");
     }
     if ((!s.snapshot_steps.empty() || s.snapshot_every) && !s.has_dem)
-      throw SceneError(path + ": output.snapshot_* need disks ([dem])");
+      r.Fail(s.snapshot_every ? "snapshot_interval" : "snapshot_times",
+             "needs disks ([dem]): force-chain snapshots are of the disks' contacts");
     double n = s.output_interval / s.window;
     s.record_every = std::llround(n);
     if (std::fabs(n - static_cast<double>(s.record_every)) > 1e-6 * n || s.record_every < 1)

@@ -5,6 +5,7 @@
 // count; the inputs that once failed are kept below as named cases.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <random>
@@ -114,7 +115,15 @@ Outcome Parse(const std::string& text, const std::string& what) {
   try {
     ParseScene(text, "fuzz.toml");
     return Outcome::kParsed;
-  } catch (const SceneError&) {
+  } catch (const SceneError& e) {
+    // Every refusal names the file and the line, but for a missing table (nothing to point
+    // at: it names the table).
+    const std::string m = e.what();
+    const size_t at = m.find("fuzz.toml:");
+    const bool line = at != std::string::npos && at + 10 < m.size() &&
+                      std::isdigit(static_cast<unsigned char>(m[at + 10]));
+    if (!line && m.find(": missing table [") == std::string::npos)
+      ADD_FAILURE() << what << ": a refusal without file:line: " << m;
     return Outcome::kRefused;
   } catch (const std::exception& e) {
     ADD_FAILURE() << what << ": not a SceneError: " << e.what() << "\n--- scene ---\n" << text;
