@@ -32,8 +32,9 @@ struct LoadSpec {
   std::vector<double> sweep_start;
   /// The end of the sweep's last dwell (s), 0 without a sweep.
   double sweep_end() const {
-    return sweep_frequencies.empty() ? 0.0
-                                     : sweep_start.back() + sweep_periods / sweep_frequencies.back();
+    return sweep_frequencies.empty()
+               ? 0.0
+               : sweep_start.back() + sweep_periods / sweep_frequencies.back();
   }
 };
 
@@ -144,8 +145,8 @@ struct Scene {
   int64_t checkpoint_every = 0;
   /// Not from the file: the boundary a resumed run starts at (--resume K), -1 from t = 0.
   int64_t resume_step = -1;
-  bool spectrum = false;                ///< spectrum of the mean beam displacement at the end
-  double spectrum_from = 0.0;           ///< s
+  bool spectrum = false;       ///< spectrum of the mean beam displacement at the end
+  double spectrum_from = 0.0;  ///< s
   /// False for a DEM-only scene (no [beam] table): disks on a rigid floor between rigid side
   /// walls (dem.walls); then no fem_node runs and `beam` holds unused defaults.
   bool has_beam = true;

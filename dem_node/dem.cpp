@@ -1,5 +1,4 @@
 #include "dem_node/dem.hpp"
-#include "dem_node/dem_work.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,6 +7,7 @@
 #include <stdexcept>
 
 #include "dem_node/compliant_contact_solver.hpp"
+#include "dem_node/dem_work.hpp"
 #include "dem_node/integrator.hpp"
 #include "dem_node/integrator_stability.hpp"
 #include "dem_node/material.hpp"

@@ -19,12 +19,8 @@
 #include "dem_node/neighbor.hpp"
 #include "dem_node/pair_kernel.hpp"
 
-namespace gleb {
-namespace ckpt {
-class Writer;
-class Reader;
-}  // namespace ckpt
-namespace dem {
+// (ckpt::Writer and ckpt::Reader: declared in dem_node/neighbor.hpp.)
+namespace gleb::dem {
 
 struct ContactEvent {
   double time;
@@ -285,5 +281,4 @@ class DemSystem {
   int64_t steps_ = 0;
 };
 
-}  // namespace dem
-}  // namespace gleb
+}  // namespace gleb::dem

@@ -205,33 +205,57 @@ size_t SameAsClean(const std::string& h5) {
 const std::string kNetns =
     "unshare -n bash -c 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && ";
 
+/// A run over udpm in a namespace of its own with gleb_test_forger on its bus for 4 s, sending
+/// at most `max` messages (with `key`: as an insider, under the run's key); what came of it.
+struct ForgedRun {
+  ShellRun r;
+  double seconds = 0;
+  long sent = 0, coordinator_dropped = 0;
+  size_t same = 0;             ///< datasets bitwise the clean run's
+  std::string logger_dropped;  ///< the file's messages_dropped
+};
+
+ForgedRun RunWithForger(const Dirs& d, int max, const std::string& key) {
+  ForgedRun f;
+  const std::string env = key.empty() ? "" : "export GLEB_RUN_KEY_FILE=" + key + " && ";
+  const auto t0 = Clock::now();
+  f.r = Shell(kNetns + "{ " + std::string(GLEB_FORGER) + " \"" + kUrl + "\" 4 " +
+              std::to_string(max) + (key.empty() ? "" : " " + key) + " & } && " + env +
+              Launch(d.root, "--no-netns --url \"" + kUrl + "\"", d.name) +
+              "; rc=$?; wait; exit $rc'");
+  f.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  EXPECT_EQ(f.r.rc, 0) << f.r.out;
+  const size_t at = f.r.out.find("forger: sent ");
+  EXPECT_NE(at, std::string::npos) << f.r.out;
+  if (f.r.rc != 0 || at == std::string::npos) return f;
+  f.sent = std::atol(f.r.out.c_str() + at + 13);
+  const std::string h5 = (d.root / "out" / (d.name + ".h5")).string();
+  f.same = SameAsClean(h5);
+  f.logger_dropped = Contents(h5)["/@messages_dropped"];
+  const size_t c = f.r.out.find(" re-sent STEPs, ");
+  f.coordinator_dropped = c == std::string::npos ? 0 : std::atol(f.r.out.c_str() + c + 16);
+  return f;
+}
+
+void AddForgerRow(const std::string& what, const ForgedRun& f) {
+  Table().push_back({what + " (" + std::to_string(f.sent) + " messages)",
+                     "completes, " + std::to_string(f.same) + "/" +
+                         std::to_string(Reference().size()) +
+                         " datasets bitwise the clean run's; dropped: logger " + f.logger_dropped +
+                         ", coordinator " + std::to_string(f.coordinator_dropped),
+                     Fmt(f.seconds) + " (whole run)", "complete = 1"});
+}
+
 // An adversary on the bus without the run's key: replays of what it hears (valid tags, old
 // steps), the same with a byte changed, and untagged copies advanced by one step
 // (tests/integration/forger.cpp), 3000 over 4 s while the run goes on.
 TEST(Faults, AForgerWithoutTheKey) {
   const Dirs d = Make("forger");
-  const auto t0 = Clock::now();
-  const ShellRun r = Shell(
-      kNetns + "{ " + std::string(GLEB_FORGER) + " \"" + kUrl + "\" 4 3000 & } && " +
-      Launch(d.root, "--no-netns --url \"" + kUrl + "\"", d.name) + "; rc=$?; wait; exit $rc'");
-  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-  ASSERT_EQ(r.rc, 0) << r.out;
-  const size_t at = r.out.find("forger: sent ");
-  ASSERT_NE(at, std::string::npos) << r.out;
-  const long sent = std::atol(r.out.c_str() + at + 13);
-  const std::string h5 = (d.root / "out" / (d.name + ".h5")).string();
-  const size_t same = SameAsClean(h5);
-  auto got = Contents(h5);
-  const size_t c = r.out.find(" re-sent STEPs, ");
-  const long coord = c == std::string::npos ? 0 : std::atol(r.out.c_str() + c + 16);
-  EXPECT_GT(sent, 30);
-  EXPECT_GT(std::atof(got["/@messages_dropped"].c_str()) + static_cast<double>(coord), 0.0);
-  Table().push_back({"forger without the key (" + std::to_string(sent) + " forged messages)",
-                     "completes, " + std::to_string(same) + "/" +
-                         std::to_string(Reference().size()) +
-                         " datasets bitwise the clean run's; dropped: logger " +
-                         got["/@messages_dropped"] + ", coordinator " + std::to_string(coord),
-                     Fmt(s) + " (whole run)", "complete = 1"});
+  const ForgedRun f = RunWithForger(d, 3000, "");
+  ASSERT_EQ(f.r.rc, 0);
+  EXPECT_GT(f.sent, 30);
+  EXPECT_GT(std::atof(f.logger_dropped.c_str()) + static_cast<double>(f.coordinator_dropped), 0.0);
+  AddForgerRow("forger without the key", f);
   fs::remove_all(d.root);
 }
 
@@ -243,32 +267,14 @@ TEST(Faults, MalformedMessagesUnderTheRunsKey) {
   const Dirs d = Make("malformed");
   const std::string key = (d.root / "key").string();
   Shell("head -c 32 /dev/urandom > " + key);
-  const auto t0 = Clock::now();
-  const ShellRun r = Shell(kNetns + "{ " + std::string(GLEB_FORGER) + " \"" + kUrl + "\" 4 20000 " +
-                           key + " & } && export GLEB_RUN_KEY_FILE=" + key + " && " +
-                           Launch(d.root, "--no-netns --url \"" + kUrl + "\"", d.name) +
-                           "; rc=$?; wait; exit $rc'");
-  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-  ASSERT_EQ(r.rc, 0) << r.out;
-  const size_t at = r.out.find("forger: sent ");
-  ASSERT_NE(at, std::string::npos) << r.out;
-  const long sent = std::atol(r.out.c_str() + at + 13);
-  const std::string h5 = (d.root / "out" / (d.name + ".h5")).string();
-  const size_t same = SameAsClean(h5);
-  auto got = Contents(h5);
-  const size_t c = r.out.find(" re-sent STEPs, ");
-  const long coord = c == std::string::npos ? 0 : std::atol(r.out.c_str() + c + 16);
-  EXPECT_GT(sent, 300);
-  EXPECT_GT(std::atof(got["/@messages_dropped"].c_str()), 0.0);
-  EXPECT_GT(coord, 0);
+  const ForgedRun f = RunWithForger(d, 20000, key);
+  ASSERT_EQ(f.r.rc, 0);
+  EXPECT_GT(f.sent, 300);
+  EXPECT_GT(std::atof(f.logger_dropped.c_str()), 0.0);
+  EXPECT_GT(f.coordinator_dropped, 0);
   // Dropped for what they are (the logs name the reasons), none thrown out of a node.
-  EXPECT_NE(r.out.find("dropped a message"), std::string::npos) << r.out;
-  Table().push_back({"malformed messages under the run's key (" + std::to_string(sent) + ")",
-                     "completes, " + std::to_string(same) + "/" +
-                         std::to_string(Reference().size()) +
-                         " datasets bitwise the clean run's; dropped: logger " +
-                         got["/@messages_dropped"] + ", coordinator " + std::to_string(coord),
-                     Fmt(s) + " (whole run)", "complete = 1"});
+  EXPECT_NE(f.r.out.find("dropped a message"), std::string::npos) << f.r.out;
+  AddForgerRow("malformed messages under the run's key", f);
   fs::remove_all(d.root);
 }
 
@@ -322,12 +328,19 @@ TEST(Faults, TheOutputFilesystemFillsUp) {
   fs::remove_all(d.root);
 }
 
-TEST(Faults, ZZTable) {
-  std::printf("\n| fault | outcome | time to exit (s) | file |\n|---|---|---|---|\n");
-  for (const Row& r : Table())
-    std::printf("| %s | %s | %s | %s |\n", r.fault.c_str(), r.outcome.c_str(), r.exit_s.c_str(),
-                r.file.c_str());
-}
+/// Prints the table once every test of the binary has run (build/tests/faults/faults_test
+/// run whole; ctest runs one test per process and prints none).
+class PrintTable : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    if (Table().empty()) return;
+    std::printf("\n| fault | outcome | time to exit (s) | file |\n|---|---|---|---|\n");
+    for (const Row& r : Table())
+      std::printf("| %s | %s | %s | %s |\n", r.fault.c_str(), r.outcome.c_str(), r.exit_s.c_str(),
+                  r.file.c_str());
+  }
+};
+const auto* const kPrintTable = ::testing::AddGlobalTestEnvironment(new PrintTable);
 
 }  // namespace
 }  // namespace gleb

@@ -94,7 +94,8 @@ TEST(Sweep, EachDwellsSteadyResponseIsTheFemsFrequencyResponse) {
 
 TEST(Sweep, ADriveTheWindowCannotResolveIsRefusedNamingBoth) {
   try {
-    LoadScene(kSrc + "/scenes/sweep_beam.toml", {"coupling.window=5e-4", "output.interval=5e-4", "run.duration=4.73"});
+    LoadScene(kSrc + "/scenes/sweep_beam.toml",
+              {"coupling.window=5e-4", "output.interval=5e-4", "run.duration=4.73"});
     FAIL() << "accepted";
   } catch (const SceneError& e) {
     const std::string m = e.what();
