@@ -1,13 +1,23 @@
 #include "common/bus.hpp"
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <netinet/in.h>
 #include <openssl/core_names.h>
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
 #include <openssl/params.h>
 #include <poll.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <lcm/lcm-cpp.hpp>
+#include <sstream>
 #include <stdexcept>
 
 namespace gleb {
@@ -19,16 +29,131 @@ constexpr auto kWatchdogPeriod = std::chrono::milliseconds(5);
 /// A waiter that is not the reader re-checks at least this often whether it may read.
 constexpr auto kFollowerSlice = std::chrono::microseconds(200);
 
+/// The value of option `key` in the URL's query ("" if absent).
+std::string UrlOption(const std::string& url, const std::string& key) {
+  const size_t q = url.find('?');
+  if (q == std::string::npos) return "";
+  size_t b = q + 1;
+  while (b <= url.size()) {
+    size_t e = url.find('&', b);
+    if (e == std::string::npos) e = url.size();
+    const std::string opt = url.substr(b, e - b);
+    if (opt.rfind(key + "=", 0) == 0) return opt.substr(key.size() + 1);
+    b = e + 1;
+  }
+  return "";
+}
+
+/// The interface the kernel sends multicast to `group` out of (its route), or throws.
+std::string MulticastRouteInterface(const std::string& url, const std::string& group, int port) {
+  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) throw std::runtime_error("bus URL '" + url + "': no UDP socket");
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<uint16_t>(port));
+  if (inet_pton(AF_INET, group.c_str(), &to.sin_addr) != 1) {
+    close(fd);
+    throw std::runtime_error("bus URL '" + url + "': '" + group + "' is not an IPv4 address");
+  }
+  // connect() on UDP sends nothing: it only asks the routing table for the source address.
+  if (connect(fd, reinterpret_cast<sockaddr*>(&to), sizeof to) != 0) {
+    const std::string err = std::strerror(errno);
+    close(fd);
+    throw std::runtime_error("bus URL '" + url + "': this host has no route for multicast to " +
+                             group + " (" + err +
+                             "): add one on the interface of the run, e.g. `ip route add "
+                             "224.0.0.0/4 dev IFACE` (docs/multihost.md)");
+  }
+  sockaddr_in src{};
+  socklen_t len = sizeof src;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&src), &len);
+  close(fd);
+  ifaddrs* ifs = nullptr;
+  if (getifaddrs(&ifs) != 0) throw std::runtime_error("bus URL '" + url + "': getifaddrs failed");
+  std::string name;
+  for (ifaddrs* i = ifs; i; i = i->ifa_next)
+    if (i->ifa_addr && i->ifa_addr->sa_family == AF_INET &&
+        reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr.s_addr == src.sin_addr.s_addr) {
+      name = i->ifa_name;
+      break;
+    }
+  freeifaddrs(ifs);
+  char a[INET_ADDRSTRLEN] = "?";
+  inet_ntop(AF_INET, &src.sin_addr, a, sizeof a);
+  return name.empty() ? std::string("(no interface has ") + a + ")" : name;
+}
+
 void CheckUrl(const std::string& url) {
   if (url.rfind("memq://", 0) == 0) return;
-  if (url.rfind("udpm://", 0) == 0) {
-    if (url.find("ttl=0") == std::string::npos)
+  if (url.rfind("udpm://", 0) != 0)
+    throw std::runtime_error("bus URL '" + url +
+                             "' is not allowed: use memq://, udpm://...?ttl=0 (one host) or "
+                             "udpm://...?ttl=1&iface=NAME (hosts on one LAN, docs/multihost.md)");
+  const std::string ttl = UrlOption(url, "ttl"), iface = UrlOption(url, "iface");
+  if (ttl == "0") {
+    if (!iface.empty())
       throw std::runtime_error("bus URL '" + url +
-                               "' is not allowed: udpm must carry ttl=0 (traffic stays on "
-                               "this machine)");
+                               "': iface is for ttl=1 (multi-host); ttl=0 stays on this host");
     return;
   }
-  throw std::runtime_error("bus URL '" + url + "' is not allowed: use memq:// or udpm://...?ttl=0");
+  if (ttl != "1")
+    throw std::runtime_error("bus URL '" + url + "' is not allowed: udpm must carry ttl=0 " +
+                             "(traffic stays on this machine) or ttl=1 with iface=NAME (one " +
+                             "LAN, never beyond a router)");
+  if (iface.empty())
+    throw std::runtime_error("bus URL '" + url +
+                             "' is not allowed: ttl=1 needs iface=NAME, the interface the run's "
+                             "multicast must go out on (so that it never takes the default "
+                             "route by accident; docs/multihost.md)");
+  // udpm://GROUP:PORT?...
+  const std::string hp = url.substr(7, url.find('?') - 7);
+  const size_t colon = hp.rfind(':');
+  const std::string group = hp.substr(0, colon);
+  int port = 7667;
+  if (colon != std::string::npos) port = std::atoi(hp.c_str() + colon + 1);
+  // The most specific route of the main table for the group: the default route (mask 0)
+  // is refused, a multicast route must be set on purpose.
+  {
+    in_addr g{};
+    inet_pton(AF_INET, group.c_str(), &g);
+    std::ifstream rt("/proc/net/route");
+    std::string line, dev, best_dev;
+    std::getline(rt, line);  // header
+    int best = -1;
+    for (int n = 0; n < 100000 && std::getline(rt, line); ++n) {
+      std::istringstream in(line);
+      unsigned long dst = 0, gw = 0, flags = 0, ref = 0, use = 0, metric = 0, mask = 0;
+      if (!(in >> dev >> std::hex >> dst >> gw >> flags >> ref >> use >> metric >> mask)) continue;
+      if ((g.s_addr & mask) != (dst & mask) || !(flags & 1)) continue;  // RTF_UP
+      const int bits = __builtin_popcountl(mask);
+      if (bits > best) best = bits, best_dev = dev;
+    }
+    if (best == 0)
+      throw std::runtime_error("bus URL '" + url + "': multicast to " + group +
+                               " would follow this host's default route (" + best_dev +
+                               "): set a route for it on purpose, `ip route add 224.0.0.0/4 dev " +
+                               iface + "` (docs/multihost.md)");
+  }
+  const std::string via = MulticastRouteInterface(url, group, port);
+  if (via != iface)
+    throw std::runtime_error("bus URL '" + url + "': multicast to " + group +
+                             " leaves this host by " + via +
+                             " (the kernel's route for it), not "
+                             "iface=" +
+                             iface + ": add `ip route add 224.0.0.0/4 dev " + iface +
+                             "` or name the interface the route uses (docs/multihost.md)");
+  const unsigned idx = if_nametoindex(iface.c_str());
+  ifaddrs* ifs = nullptr;
+  bool multicast = false;
+  if (idx != 0 && getifaddrs(&ifs) == 0) {
+    for (ifaddrs* i = ifs; i; i = i->ifa_next)
+      if (iface == i->ifa_name && (i->ifa_flags & IFF_UP) && (i->ifa_flags & IFF_MULTICAST))
+        multicast = true;
+    freeifaddrs(ifs);
+  }
+  if (!multicast)
+    throw std::runtime_error("bus URL '" + url + "': interface " + iface +
+                             " is not up with multicast on this host");
 }
 
 void CheckSpin(std::chrono::microseconds spin, const std::string& where) {
@@ -83,6 +208,8 @@ std::string TakeSpin(const std::string& url, std::optional<std::chrono::microsec
       if (k == "fault_dup") faults->dup = x;
       if (k == "fault_reorder") faults->reorder = x;
       if (seed) faults->seed = static_cast<uint64_t>(x);
+    } else if (opt.rfind("iface=", 0) == 0) {
+      // ours (checked by CheckUrl against the kernel's route); LCM follows the route
     } else if (!opt.empty()) {
       kept += (kept.empty() ? "" : "&") + opt;
     }
@@ -91,6 +218,13 @@ std::string TakeSpin(const std::string& url, std::optional<std::chrono::microsec
   return url.substr(0, q) + (kept.empty() ? "" : "?" + kept);
 }
 }  // namespace
+
+void Bus::Check(const std::string& url) {
+  CheckUrl(url);
+  std::optional<std::chrono::microseconds> spin;
+  BusFaults f;
+  TakeSpin(url, &spin, &f);
+}
 
 /// HMAC-SHA256 with a fixed key, keyed once: OpenSSL's one-shot HMAC() fetches the digest
 /// and keys a new context at every call (measured: +26 us per window of layer_159 over udpm),

@@ -87,8 +87,12 @@ class Bus {
   /// url: "memq://" (in process) or "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608";
   /// either may carry `spin_us=N` (0..10000, e.g. "memq://?spin_us=20"), which is ours and not
   /// passed to LCM. Throws std::runtime_error if LCM cannot start or the URL is not allowed
-  /// (udpm needs ttl=0).
+  /// (udpm needs ttl=0, or ttl=1 with `iface=NAME`: the interface the kernel's route for the
+  /// group must use, checked here; docs/multihost.md).
   explicit Bus(const std::string& url);
+  /// Checks a URL as the constructor does (options, the multicast route), opening nothing;
+  /// throws std::runtime_error naming what is not allowed.
+  static void Check(const std::string& url);
   ~Bus();
   Bus(const Bus&) = delete;
   Bus& operator=(const Bus&) = delete;

@@ -11,6 +11,7 @@
 
 #include "common/bus.hpp"
 #include "common/checkpoint.hpp"
+#include "common/node_util.hpp"
 #include "common/scene.hpp"
 #include "common/stop_signal.hpp"
 
@@ -127,23 +128,34 @@ inline int NodeMain(const char* name, int argc, char** argv,
                  "continue the run from its checkpoint at the boundary before window STEP "
                  "(a number, or 'last': the last complete one; output.checkpoint_interval, "
                  "docs/checkpoint.md)");
+  std::string host;
+  app.add_option("--host", host,
+                 "the name this node gives its host in its STATUS and errors (default: the "
+                 "hostname; the multi-host launcher passes the hosts file's name)");
+  app.set_version_flag("--version", std::string("gleb ") + kVersion + " protocol " + ProtocolId());
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  if (!host.empty()) SetHostName(host);
   try {
     Scene s = LoadScene(scene_path);
     if (!run_id.empty()) s.run_id = CheckedRunId(run_id);
     if (!resume.empty()) s.resume_step = ResumeStep(s, resume);
     CheckMemory(s);
     if (check) {
+      if (app.count("--url")) Bus::Check(url);  // before anything is printed: one answer
       std::printf("scene %s: ok, run id %s, %lld steps\nnodes:%s%s%s\noutput: %s\n", s.path.c_str(),
                   s.run_id.c_str(), static_cast<long long>(s.num_steps),
                   s.needs_fem() ? " fem_node" : "", s.needs_dem() ? " dem_node" : "",
                   s.needs_logger() ? " logger_node" : "",
                   s.needs_logger() ? s.output_file.c_str() : "");
       std::printf("memory: about %.0f MB (all processes)\n", MemoryEstimate(s) / 1e6);
+      // What the multi-host launcher compares between hosts (launch/run_scene.sh --hosts).
+      std::printf("hash: %s\nprotocol: %s\nhost: %s\n", s.hash.c_str(), ProtocolId().c_str(),
+                  HostName().c_str());
+      if (app.count("--url")) std::printf("url: %s ok\n", url.c_str());
       if (s.resume_step > 0)
         std::printf("resume: %lld (t = %.9g s)\n", static_cast<long long>(s.resume_step),
                     s.time(s.resume_step));

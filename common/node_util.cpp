@@ -1,8 +1,16 @@
 #include "common/node_util.hpp"
 
+#include <unistd.h>
+
 #include <cstdio>
+#include <gleb/beam_model_t.hpp>
+#include <gleb/beam_state_t.hpp>
+#include <gleb/contact_load_t.hpp>
+#include <gleb/contact_snapshot_t.hpp>
+#include <gleb/dem_state_t.hpp>
 #include <gleb/node_status_t.hpp>
 #include <gleb/run_header_t.hpp>
+#include <gleb/step_cmd_t.hpp>
 #include <stdexcept>
 
 namespace gleb {
@@ -53,9 +61,50 @@ void DropCounter::Drop(const std::string& channel, const std::string& reason) {
                    " dropped so far)");
 }
 
+std::string ProtocolId() {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
+  const auto mix = [&h](uint64_t v) {
+    for (int i = 0; i < 8; ++i) {
+      h ^= (v >> (8 * i)) & 0xff;
+      h *= 1099511628211ull;
+    }
+  };
+  for (const char* c = kVersion; *c; ++c) mix(static_cast<unsigned char>(*c));
+  for (const int64_t f :
+       {beam_model_t::getHash(), beam_state_t::getHash(), contact_load_t::getHash(),
+        contact_snapshot_t::getHash(), dem_state_t::getHash(), node_status_t::getHash(),
+        run_header_t::getHash(), step_cmd_t::getHash()})
+    mix(static_cast<uint64_t>(f));
+  char b[40];
+  std::snprintf(b, sizeof b, "%s+%016llx", kVersion, static_cast<unsigned long long>(h));
+  return b;
+}
+
+namespace {
+std::string& HostNameSlot() {
+  static std::string name;
+  return name;
+}
+}  // namespace
+
+const std::string& HostName() {
+  std::string& n = HostNameSlot();
+  if (n.empty()) {
+    char b[256] = {};
+    n = gethostname(b, sizeof b - 1) == 0 && b[0] ? b : "localhost";
+  }
+  return n;
+}
+
+void SetHostName(const std::string& name) { HostNameSlot() = name; }
+
 bool AcceptHeader(const BusMessage& m, const Scene& s, DropCounter* drops, bool check_hash) {
   const auto h = DecodeFor<run_header_t>(m, s.run_id, drops);
   if (!h) return false;
+  if (h->version != ProtocolId())
+    throw std::runtime_error("the coordinator's build speaks protocol " + h->version +
+                             ", this node's (on host " + HostName() + ") " + ProtocolId() +
+                             ": run builds of one source on every host");
   if (check_hash && h->scene_hash != s.hash)
     throw std::runtime_error("the coordinator runs scene " + h->scene_hash + " (" + h->scene_path +
                              "), this node loaded " + s.hash);
@@ -72,6 +121,8 @@ void PublishStatus(Bus* bus, const Scene& s, const char* node, int8_t state, int
   st.scene_hash = s.hash;
   st.text = text;
   st.dropped = dropped;
+  st.host = HostName();
+  st.protocol = ProtocolId();
   bus->Publish(Channel(s.run_id, kStatus), st);
 }
 

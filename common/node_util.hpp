@@ -13,6 +13,17 @@ namespace gleb {
 
 inline constexpr const char* kVersion = "0.1.0";
 
+/// The build's protocol: kVersion and the LCM fingerprints of every message type, e.g.
+/// "0.1.0+3f2a..." (16 hex digits). Nodes of builds that differ in it cannot run together: the
+/// coordinator's HEADER carries it (version) and every node's READY (protocol); a difference
+/// is refused naming the node and its host (docs/multihost.md).
+std::string ProtocolId();
+
+/// The host name this node reports (STATUS host, errors): SetHostName (--host), else the
+/// machine's hostname.
+const std::string& HostName();
+void SetHostName(const std::string& name);
+
 /// Channel names (namespaced by run id, see Channel()).
 inline constexpr const char* kStep = "STEP";
 inline constexpr const char* kHeader = "HEADER";

@@ -90,6 +90,12 @@ class Coordinator {
 
   std::string Ch(const char* n) const { return Channel(s_.run_id, n); }
 
+  /// "dem_node", or "dem_node on host-b" when it runs on another host than the coordinator.
+  std::string Who(const std::string& node) const {
+    const auto h = hosts_.find(node);
+    return h == hosts_.end() || h->second == HostName() ? node : node + " on " + h->second;
+  }
+
   void PublishHeader() {
     run_header_t h;
     h.step = -1;
@@ -97,7 +103,7 @@ class Coordinator {
     h.scene_path = s_.path;
     h.scene_hash = s_.hash;
     h.scene_text = s_.text;
-    h.version = kVersion;
+    h.version = ProtocolId();
     h.window = s_.window;
     h.num_steps = s_.num_steps;
     h.substeps = s_.substeps;
@@ -129,8 +135,15 @@ class Coordinator {
       if (!m || m->channel != Ch(kStatus)) continue;
       const auto st = ReadStatus(*m);
       if (st && st->state == node_status_t::READY) {
+        if (!st->host.empty()) hosts_[st->node] = st->host;
+        if (st->protocol != ProtocolId())
+          throw std::runtime_error(Who(st->node) + ": its build speaks protocol " +
+                                   (st->protocol.empty() ? "(none)" : st->protocol) +
+                                   ", the coordinator's " + ProtocolId() +
+                                   ": run builds of one source on every host");
         if (st->scene_hash != s_.hash)
-          throw std::runtime_error(st->node + " loaded another scene (" + st->scene_hash + ")");
+          throw std::runtime_error(Who(st->node) + " loaded another scene (" + st->scene_hash +
+                                   ", the coordinator's " + s_.hash + ")");
         ready.insert(st->node);
       }
     }
@@ -143,8 +156,8 @@ class Coordinator {
   std::optional<node_status_t> ReadStatus(const BusMessage& m) {
     auto st = DecodeFor<node_status_t>(m, s_.run_id, &drops_);
     if (st && st->state == node_status_t::ERROR)
-      throw std::runtime_error(st->node + " failed at step " + std::to_string(st->step) + ": " +
-                               st->text);
+      throw std::runtime_error(Who(st->node) + " failed at step " + std::to_string(st->step) +
+                               ": " + st->text);
     return st;
   }
 
@@ -241,8 +254,8 @@ class Coordinator {
       const auto st = ReadStatus(m);
       if (!st) return false;
       if (st->state == node_status_t::DONE)
-        throw std::runtime_error(st->node + " ended early at step " + std::to_string(st->step) +
-                                 ": " + st->text);
+        throw std::runtime_error(Who(st->node) + " ended early at step " +
+                                 std::to_string(st->step) + ": " + st->text);
       if (st->state != node_status_t::CONFIRM || !in(st->step - 1)) return false;
       (*r)[st->step - 1].log = true;
     } else {
@@ -259,10 +272,10 @@ class Coordinator {
     // silent DEM explains a silent FEM, and only the DEM is named (a stopped or hung dem_node
     // was blamed on both).
     const bool fem_waits = s_.needs_dem() && !r.dem && s_.scheme.load_lag == 0;
-    if (s_.needs_fem() && !r.fem && !fem_waits) who += "fem_node";
-    if (s_.needs_dem() && !r.dem) who += std::string(who.empty() ? "" : ", ") + "dem_node";
+    if (s_.needs_fem() && !r.fem && !fem_waits) who += Who("fem_node");
+    if (s_.needs_dem() && !r.dem) who += std::string(who.empty() ? "" : ", ") + Who("dem_node");
     // The logger confirms from the others' data: blame it only when they did report.
-    if (need_log && !r.log && who.empty()) who = "logger_node";
+    if (need_log && !r.log && who.empty()) who = Who("logger_node");
     return std::runtime_error(who + " did not report step " + std::to_string(k) +
                               " (t = " + std::to_string(s_.time(k)) + " s) after " +
                               std::to_string(s_.max_tries) + " tries of " +
@@ -297,7 +310,7 @@ class Coordinator {
         const auto st = DecodeFor<node_status_t>(*m, s_.run_id, nullptr);
         if (st && (st->state == node_status_t::DONE || st->state == node_status_t::ERROR)) {
           if (st->state == node_status_t::ERROR && error.empty() && !done.count(st->node))
-            error = st->node + " failed at step " + std::to_string(st->step) + ": " + st->text;
+            error = Who(st->node) + " failed at step " + std::to_string(st->step) + ": " + st->text;
           done.insert(st->node);
           if (st->state == node_status_t::DONE && !st->text.empty() && ok)
             Log(kNode, st->node + ": " + st->text);
@@ -317,6 +330,7 @@ class Coordinator {
   DropCounter drops_;
   std::shared_ptr<Inbox> inbox_;
   std::set<std::string> nodes_;
+  std::map<std::string, std::string> hosts_;  ///< node -> the host its READY named
   int64_t resends_ = 0;
 };
 

@@ -20,6 +20,14 @@
 #     --resume          continue an interrupted run from its last complete checkpoint
 #                       (output.checkpoint_interval; docs/checkpoint.md): the same scene file,
 #                       the result bitwise the uninterrupted run's
+#     --hosts FILE      run the nodes on several hosts (docs/multihost.md): FILE names each
+#                       node's host, its ssh destination and interface (udpm ttl=1 there);
+#                       every host is checked before the first step (reachable, the node
+#                       built, the same protocol and scene, the multicast route), and every
+#                       node on every host is stopped on error or Ctrl-C. $GLEB_SSH replaces
+#                       "ssh -o BatchMode=yes -o ConnectTimeout=5".
+#     --print-commands  with --hosts: print each host's commands (and where the run's key
+#                       is) instead of starting them
 set -uo pipefail
 # Ctrl-C must stop a run even when our parent ignores SIGINT (a non-interactive shell does so
 # for its background jobs, and bash cannot trap a signal ignored on entry): restore the
@@ -28,7 +36,7 @@ if [ -z "${GLEB_SIGNALS_RESET:-}" ]; then
   exec env --default-signal=INT,TERM GLEB_SIGNALS_RESET=1 bash "$0" "$@"
 fi
 here=$(cd "$(dirname "$0")/.." && pwd)
-build="$here/build"; inprocess=0; netns=1; record=""; quiet=0; spin=; overwrite=0; resume=0
+build="$here/build"; inprocess=0; netns=1; record=""; quiet=0; spin=; overwrite=0; resume=0; hosts=""; print_cmds=0
 url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608"
 args=("$@")
 while [ $# -gt 0 ]; do
@@ -42,7 +50,9 @@ while [ $# -gt 0 ]; do
     --quiet) quiet=1 ;;
     --overwrite) overwrite=1 ;;
     --resume) resume=1 ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    --hosts) hosts="$2"; shift ;;
+    --print-commands) print_cmds=1 ;;
+    -h|--help) sed -n '2,31p' "$0"; exit 0 ;;
     -*) echo "run_scene: unknown option $1" >&2; exit 2 ;;
     *) scene="$1" ;;
   esac
@@ -53,7 +63,7 @@ if [ -n "$spin" ]; then
   case "$url" in *\?*) url="$url&spin_us=$spin" ;; *) url="$url?spin_us=$spin" ;; esac
 fi
 case "$build" in /*) ;; *) build="$PWD/$build" ;; esac
-for b in coordinator fem_node dem_node logger_node gleb_inprocess gleb_summary; do
+for b in coordinator fem_node dem_node logger_node gleb_inprocess gleb_summary gleb_hosts; do
   [ -x "$build/$b/$b" ] || [ -x "$build/launch/$b" ] || [ -x "$build/tools/$b" ] || {
     echo "run_scene: $b not built in $build (cmake --build $build)" >&2; exit 2; }
 done
@@ -88,6 +98,16 @@ if [ $inprocess -eq 1 ]; then
   "$(bin gleb_inprocess)" "${q[@]}" "$scene"; rc=$?
   [ $rc -eq 0 ] && summary
   exit $rc
+fi
+
+if [ -n "$hosts" ]; then
+  [ "$url" = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608" ] && [ -z "$spin" ] || {
+    echo "run_scene: --hosts gives every node its URL (the hosts file's [bus]): drop --url/--spin-us" >&2; exit 2; }
+  [ -f "$hosts" ] || { echo "run_scene: --hosts $hosts: no such file" >&2; exit 2; }
+  plan=$("$(bin gleb_hosts)" "$hosts" --nodes "$nodes" --gleb "$here" --build "$build") || exit 2
+  netns=0
+elif [ $print_cmds -eq 1 ]; then
+  echo "run_scene: --print-commands needs --hosts FILE" >&2; exit 2
 fi
 
 # Re-run inside a private network namespace: loopback up, multicast routed to it.
@@ -137,16 +157,24 @@ if [ -n "$record" ]; then
   lcm-logger --lcm-url="$url" -f "$record" -q >/dev/null 2>&1 &
   pid[lcm-logger]=$!
 fi
-for n in $nodes; do
-  "$(bin "$n")" --scene "$scene" --url "$url" "${id[@]}" &
-  pid[$n]=$!
-done
-if [ $quiet -eq 1 ]; then
-  "$(bin coordinator)" --scene "$scene" --url "$url" "${id[@]}" 2> >(grep -v '^\[coordinator\] t = ' >&2) &
+declare -A label
+for n in $nodes coordinator; do label[$n]=$n; done
+if [ -z "$hosts" ]; then
+  for n in $nodes; do
+    "$(bin "$n")" --scene "$scene" --url "$url" "${id[@]}" &
+    pid[$n]=$!
+  done
+  if [ $quiet -eq 1 ]; then
+    "$(bin coordinator)" --scene "$scene" --url "$url" "${id[@]}" 2> >(grep -v '^\[coordinator\] t = ' >&2) &
+  else
+    "$(bin coordinator)" --scene "$scene" --url "$url" "${id[@]}" &
+  fi
+  cpid=$!
 else
-  "$(bin coordinator)" --scene "$scene" --url "$url" "${id[@]}" &
+  . "$here/launch/hosts.sh"   # start_on_hosts: preflight, the key, the lifeline, every process
+  start_on_hosts || exit $?
+  cpid=${pid[coordinator]}
 fi
-cpid=$!
 pid[coordinator]=$cpid
 
 # Watch every node while the coordinator runs: one that dies (killed, crashed, exit != 0) is
@@ -163,9 +191,10 @@ while kill -0 "$cpid" 2>/dev/null && [ -z "$fail" ]; do
     # exit 4: stopped by the coordinator's STOP (ok = 0) after a failure elsewhere, which the
     # coordinator names (docs/protocol.md).
     # exit 3: the node's heartbeat ran out, no word from the coordinator: it is the one at fault.
-    if [ $r -ge 128 ]; then fail="$fail $n(killed by signal $((r - 128)))";
-    elif [ $r -eq 3 ]; then fail="$fail coordinator(silent: $n heard nothing from it for its heartbeat timeout)";
-    elif [ $r -ne 0 ] && [ $r -ne 4 ]; then fail="$fail $n(exit $r)"; fi
+    if [ -n "$hosts" ] && [ $r -eq 255 ]; then fail="$fail ${label[$n]}(its ssh connection failed)";
+    elif [ $r -ge 128 ]; then fail="$fail ${label[$n]}(killed by signal $((r - 128)))";
+    elif [ $r -eq 3 ]; then fail="$fail ${label[coordinator]}(silent: ${label[$n]} heard nothing from it for its heartbeat timeout)";
+    elif [ $r -ne 0 ] && [ $r -ne 4 ]; then fail="$fail ${label[$n]}(exit $r)"; fi
   done
   [ -z "$fail" ] && sleep 0.1
 done
@@ -190,13 +219,13 @@ for n in $watch; do
   for _ in $(seq 1 150); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
   if kill -0 "$p" 2>/dev/null; then
     kill -KILL "$p" 2>/dev/null; wait "$p" 2>/dev/null
-    fail="$fail $n(did not stop)"
+    fail="$fail ${label[$n]}(did not stop)"
     continue
   fi
   wait "$p"; r=$?
   if [ $crc -ne 0 ] && { [ $r -eq 143 ] || [ $r -eq 1 ] || [ $r -eq 4 ]; }; then :;  # stopped with the run
-  elif [ $r -ge 128 ]; then fail="$fail $n(killed by signal $((r - 128)))";
-  elif [ $r -ne 0 ]; then fail="$fail $n(exit $r)"; fi
+  elif [ $r -ge 128 ]; then fail="$fail ${label[$n]}(killed by signal $((r - 128)))";
+  elif [ $r -ne 0 ]; then fail="$fail ${label[$n]}(exit $r)"; fi
   unset "pid[$n]"
 done
 if [ -n "$record" ]; then kill -INT "${pid[lcm-logger]}" 2>/dev/null; wait "${pid[lcm-logger]}" 2>/dev/null; fi

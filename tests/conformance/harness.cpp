@@ -283,7 +283,7 @@ void Driver::SendHeader(const std::string& scene_hash) {
   h.scene_path = s_.path;
   h.scene_hash = scene_hash;
   h.scene_text = s_.text;
-  h.version = kVersion;
+  h.version = ProtocolId();
   h.window = s_.window;
   h.num_steps = s_.num_steps;
   h.substeps = s_.substeps;

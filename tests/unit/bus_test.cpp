@@ -179,6 +179,23 @@ TEST(Bus, SpinComesFromTheUrlAndIsValidated) {
 TEST(Bus, RefusesUrlsThatLeaveTheMachine) {
   EXPECT_THROW(Bus("udpm://239.255.76.67:7667"), std::runtime_error);
   EXPECT_THROW(Bus("tcpq://1.2.3.4:7700"), std::runtime_error);
+  EXPECT_THROW(Bus("udpm://239.255.76.67:7667?ttl=00"), std::runtime_error);
+  EXPECT_THROW(Bus("udpm://239.255.76.67:7667?ttl=2&iface=lo"), std::runtime_error);
+  EXPECT_THROW(Bus("udpm://239.255.76.67:7667?ttl=0&iface=lo"), std::runtime_error);
+  // ttl=1 (multi-host, docs/multihost.md) only with the interface named, and only when the
+  // kernel's route for the group uses it: never the default route by accident.
+  const auto what = [](const std::string& url) {
+    try {
+      Bus::Check(url);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(what("udpm://239.255.76.67:7667?ttl=1").find("needs iface=NAME"), std::string::npos);
+  const std::string no_if = what("udpm://239.255.76.67:7667?ttl=1&iface=gleb_none0");
+  EXPECT_NE(no_if.find("route"), std::string::npos) << no_if;
+  EXPECT_EQ(what("udpm://239.255.76.67:7667?ttl=0&spin_us=5"), "accepted");
 }
 
 TEST(Bus, ChannelNamesAreNamespacedByRun) {

@@ -314,5 +314,43 @@ TEST(CoordinatorProtocol, ANodeThatNeverBecomesReadyIsNamed) {
   EXPECT_NE(stop->reason.find("dem_node, fem_node"), std::string::npos) << stop->reason;
 }
 
+TEST(CoordinatorProtocol, AReadyOfAnotherBuildIsRefusedNamingTheNodeAndItsHost) {
+  const Scene s = ThreeSteps("otherbuild");
+  Bus bus("memq://");
+  // READY as a node of another build on another host would send it (docs/multihost.md).
+  std::atomic<bool> quit{false};
+  auto in = bus.Subscribe({Channel(s.run_id, kHeader)});
+  std::thread t([&] {
+    for (int i = 0; i < 500 && !quit; ++i) {
+      if (!in->Pop(Millis(10))) continue;
+      for (const char* n : {"fem_node", "dem_node"}) {
+        node_status_t st;
+        st.run_id = s.run_id;
+        st.node = n;
+        st.step = -1;
+        st.state = node_status_t::READY;
+        st.scene_hash = s.hash;
+        st.dropped = 0;
+        st.host = std::string(n) == "dem_node" ? "bighost" : HostName();
+        st.protocol = std::string(n) == "dem_node" ? "0.0.9+deadbeefdeadbeef" : ProtocolId();
+        bus.Publish(Channel(s.run_id, kStatus), st);
+      }
+    }
+  });
+  CoordinatorOptions o;
+  o.progress = false;
+  o.init_timeout_s = 2.0;
+  testing::internal::CaptureStderr();
+  const int rc = RunCoordinator(&bus, s, o);
+  const std::string err = testing::internal::GetCapturedStderr();
+  quit = true;
+  t.join();
+  EXPECT_EQ(rc, 1);
+  EXPECT_NE(err.find("dem_node on bighost: its build speaks protocol 0.0.9+deadbeefdeadbeef, "
+                     "the coordinator's " + ProtocolId()),
+            std::string::npos)
+      << err;
+}
+
 }  // namespace
 }  // namespace gleb

@@ -73,7 +73,7 @@ class DemUnderTest {
     h.scene_path = s_.path;
     h.scene_hash = s_.hash;
     h.scene_text = s_.text;
-    h.version = kVersion;
+    h.version = ProtocolId();
     h.window = s_.window;
     h.num_steps = s_.num_steps;
     h.substeps = s_.substeps;

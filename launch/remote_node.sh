@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Runs one gleb process on its host for a multi-host launcher (launch/run_scene.sh --hosts,
+# docs/multihost.md), started there by ssh:
+#
+#   bash launch/remote_node.sh BINARY ARGS...
+#
+# Our stdin is the launcher's lifeline (ssh carries it): when it reaches end of file the
+# launcher has gone (stopped, killed, its ssh connection lost), and the process is stopped
+# with SIGTERM. SIGTERM, SIGINT and SIGHUP to us are passed on the same way. Exits with the
+# process's exit code (128+N: killed by signal N), which ssh hands back to the launcher.
+set -u
+exec 3<&0                          # a background job's stdin would be /dev/null
+"$@" < /dev/null &
+proc=$!
+stop() { kill -TERM "$proc" 2>/dev/null; kill -CONT "$proc" 2>/dev/null; }
+trap stop TERM INT HUP
+{ while read -r -u 3 _; do :; done; kill -TERM $$ 2>/dev/null; } &
+lifeline=$!
+exec 3<&-
+rc=0
+for ((i = 0; i < 100000; i++)); do  # bounded: each pass ends with the process or a signal
+  wait "$proc"; rc=$?
+  kill -0 "$proc" 2>/dev/null || break
+done
+kill "$lifeline" 2>/dev/null
+exit "$rc"
