@@ -195,9 +195,14 @@ LoadSpec ReadLoad(const toml::table& t, const std::string& name, const std::stri
                   double beam_length, double window = 0, double duration = 0) {
   Tab r(t, name, file);
   LoadSpec l;
-  l.type = r.Str("type", "point", {"point", "uniform"});
+  // "support": the supports' vertical acceleration (m/s^2, up), felt in their frame by the
+  // beam and every disk as a change of gravity (docs/forced.md, "Support motion").
+  l.type = r.Str("type", "point", {"point", "uniform", "support"});
   if (l.type == "point") l.x = r.Num("x", std::nullopt, 0.0, beam_length, "m");
-  l.offset = r.Num("offset", 0.0, -kInf, kInf, "N or N/m");
+  l.offset = r.Num("offset", 0.0, -kInf, kInf,
+                   l.type == "support" ? "m/s^2"
+                   : l.type == "point" ? "N"
+                                       : "N/m");
   l.frequency = r.Num("frequency", 0.0, 0.0, kInf, "Hz");
   l.phase = r.Num("phase", 0.0, -kInf, kInf, "rad");
   if (const toml::node* n = r.Node("sweep_frequencies")) {
@@ -259,6 +264,7 @@ LoadSpec ReadLoad(const toml::table& t, const std::string& name, const std::stri
   return l;
 }
 
+/// window > 0: the applied loads (a support drive allowed, once); else the initial loads.
 std::vector<LoadSpec> ReadLoads(Tab& parent, const std::string& key, const std::string& file,
                                 double beam_length, double window = 0, double duration = 0) {
   std::vector<LoadSpec> out;
@@ -266,10 +272,21 @@ std::vector<LoadSpec> ReadLoads(Tab& parent, const std::string& key, const std::
   if (!n) return out;
   const toml::array* a = n->as_array();
   if (!a || !a->is_array_of_tables()) parent.Fail(key, "must be an array of tables [[...]]");
-  int i = 0;
-  for (const auto& e : *a)
-    out.push_back(ReadLoad(*e.as_table(), parent.Full(key) + "[" + std::to_string(i++) + "]", file,
-                           beam_length, window, duration));
+  int i = 0, supports = 0;
+  for (const auto& e : *a) {
+    const std::string name = parent.Full(key) + "[" + std::to_string(i++) + "]";
+    out.push_back(ReadLoad(*e.as_table(), name, file, beam_length, window, duration));
+    if (out.back().type != "support") continue;
+    const std::string at = file + ":" + std::to_string(e.source().begin.line) + ": " + name;
+    if (window <= 0)
+      throw SceneError(at +
+                       ": type = \"support\" is a drive, not an initial load (use offset "
+                       "of a uniform load, or the support drive in beam.loads)");
+    if (++supports > 1)
+      throw SceneError(at +
+                       ": a second type = \"support\" load: the supports move one way; "
+                       "give one support drive");
+  }
   return out;
 }
 

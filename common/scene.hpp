@@ -18,9 +18,10 @@ class SceneError : public std::runtime_error {
 };
 
 struct LoadSpec {
-  std::string type = "point";                       ///< "point" | "uniform"
-  double x = 0.0;                                   ///< m (point)
-  double offset = 0.0;                              ///< N or N/m
+  std::string type =
+      "point";          ///< "point" | "uniform" | "support" (m/s^2, the supports' acceleration)
+  double x = 0.0;       ///< m (point)
+  double offset = 0.0;  ///< N or N/m
   std::vector<std::pair<double, double>> envelope;  ///< (t, amplitude), piecewise linear
   double frequency = 0.0;                           ///< Hz; 0: no sine factor
   double phase = 0.0;                               ///< rad
@@ -55,6 +56,13 @@ struct BeamSpec {
   std::string initial_state = "straight";        ///< "straight" | "static"
   std::vector<LoadSpec> initial_loads;           ///< constant loads defining the "static" start
   std::vector<LoadSpec> loads;                   ///< applied loads, functions of time
+  /// The support drive among `loads` (type "support": the supports' vertical acceleration,
+  /// m/s^2, up; docs/forced.md, "Support motion"), or null.
+  const LoadSpec* support() const {
+    for (const auto& l : loads)
+      if (l.type == "support") return &l;
+    return nullptr;
+  }
 };
 
 struct DiskSpec {

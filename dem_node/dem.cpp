@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/drive.hpp"
 #include "dem_node/compliant_contact_solver.hpp"
 #include "dem_node/dem_work.hpp"
 #include "dem_node/integrator.hpp"
@@ -146,7 +147,12 @@ DemSystem::DemSystem(const Scene& scene, BeamGeometry beam)
       sched_(static_cast<int>(scene.dem.disks.size()), scene.dem.threads),
       h_(scene.dem.dt),
       gear_(scene.dem.integrator == "gear5"),
-      g_(scene.gravity) {
+      g_(scene.gravity),
+      g_step_(scene.gravity) {
+  if (scene.has_beam && scene.beam.support()) {
+    support_ = *scene.beam.support();
+    g_step_ = g_ + DriveValue(*support_, 0.0);  // the first forces, at t = 0
+  }
   const DemSpec& d = scene.dem;
   n_ = static_cast<int>(d.disks.size());
   mc_.zeta = ZetaFromRestitution(d.restitution);
@@ -503,7 +509,7 @@ void DemSystem::Gather(int b, int e) {
 }
 
 void DemSystem::Finish(int b, int e) {
-  Gravity(f_[1].data(), m_.data(), g_, b, e);  // SPEC §1, paper eq. 1
+  Gravity(f_[1].data(), m_.data(), g_step_, b, e);  // SPEC §1, paper eq. 1
   kernel_->rolling(f_[2].data(), q_[2][1].data(), r_.data(), fn_sum_.data(), iI_.data(), mc_.mu_r,
                    h_, gear_ ? 1.0 / h_ : 1.0, b, e);
 }
@@ -741,7 +747,7 @@ int DemSystem::Correct(int b, int e, bool predict, double* moved) {
   // x, then the angle with rolling resistance (if the scene has it), then y with gravity and,
   // when predicting, the next step's displacement check on the predicted (x, y).
   PassExtras ex;
-  ex.m = m_.data(), ex.g = g_, ex.x = q_[0][0].data(), ex.moved = moved;
+  ex.m = m_.data(), ex.g = g_step_, ex.x = q_[0][0].data(), ex.moved = moved;
   ex.x0 = nl_.x0(slots()), ex.y0 = nl_.y0(slots());
   ex.r = r_.data(), ex.fn_sum = fn_sum_.data(), ex.mu_r = mc_.mu_r, ex.h = h_;
   ex.vs = gear_ ? 1.0 / h_ : 1.0;
@@ -816,6 +822,14 @@ void DemSystem::FinishStep(double t_start, int j, int n, WindowResult* res) {
     res->beam_contacts = c;
   }
   impulse_.Add(react_, h_);
+  if (support_) {
+    // The drive's force on disk i is -m_i a(t) (up); its work over the step, the rectangle
+    // rule at the step's end (first order in h, like the guard's other sums).
+    const double a = DriveValue(*support_, t_start + j * h_);
+    double p = 0;
+    for (int i = 0; i < n_; ++i) p += m_[slot_[i]] * velocity(1, i);
+    drive_work_ -= a * p * h_;
+  }
   ++steps_;
   if (steps_ % 256 == 0) CheckEnergy(t_start + j * h_);
 }
@@ -909,10 +923,15 @@ void DemSystem::Run(double t_start, int n, const BeamWindow* bw, WindowResult* r
             MaybeRebuild(1);
             sched_.ResetPairClaims(nl_.num_pairs());
             PrepareBeam(bw, j, n);
+            if (support_) g_step_ = g_ + DriveValue(*support_, t);
           });
         if (me.Sync()) return;
       } else {
-        if (id == 0) me.Do([&] { PrepareBeam(bw, j, n); });
+        if (id == 0)
+          me.Do([&] {
+            PrepareBeam(bw, j, n);
+            if (support_) g_step_ = g_ + DriveValue(*support_, t);
+          });
         if (id == nt - 1 && j > 1) me.Do([&] { FinishStep(t_start, j - 1, n, res); });
       }
       me.Do([&] {

@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -111,6 +112,9 @@ class DemSystem {
   const Reactions& reactions() const { return react_; }
   /// Time integral of the reactions since t = 0 (N s).
   const Reactions& impulses() const { return impulse_; }
+  /// Work of the support drive on the disks since t = 0 (J; 0 without one): the energy
+  /// guard's balance counts it with the beam loads' work.
+  double drive_work() const { return drive_work_; }
   /// The computed stable DEM step (s): contact period / 20 and the integrator's stability on
   /// the damped modes of a packing, at 1 % overlap (docs/dem_step.md, "The stable step").
   double StableStep() const { return dt_stable_; }
@@ -224,6 +228,12 @@ class DemSystem {
   double h_;
   bool gear_;
   double g_;
+  /// The support drive (scene.beam.support(), docs/forced.md): the disks feel gravity
+  /// g_ + a(t) in the supports' frame, g_step_ at the current step (set by thread 0 in
+  /// phase B, read in phase C); drive_work_: its work on the disks since t = 0 (J).
+  std::optional<LoadSpec> support_;
+  double g_step_;
+  double drive_work_ = 0.0;
   ModelConst mc_;
   double skin_;
   bool uniform_ = false;  ///< every disk alike: one set of pair constants

@@ -101,6 +101,7 @@ void DemSystem::Save(ckpt::Writer& w) const {
   if (banded_) PutVec(w, "dem.banded.warm", banded_->warm_start());
   w.Scalar("dem.ke_check", ke_check_);
   w.Scalar("dem.steps", steps_);
+  w.Scalar("dem.drive_work", drive_work_);
 }
 
 void DemSystem::Load(ckpt::Reader& r) {
@@ -153,6 +154,7 @@ void DemSystem::Load(ckpt::Reader& r) {
   if (banded_) GetVec(r, "dem.banded.warm", &banded_->warm_start());
   ke_check_ = r.Scalar<double>("dem.ke_check");
   steps_ = r.Scalar<int64_t>("dem.steps");
+  drive_work_ = r.Scalar<double>("dem.drive_work");
   ext_stale_ = true;
 }
 

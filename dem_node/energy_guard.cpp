@@ -78,7 +78,8 @@ EnergySample SampleEnergy(double t, const beam_state_t& b, const DemSystem& d, d
   s.t = t;
   s.beam_kinetic = b.kinetic_energy;
   s.beam_potential = b.potential_energy;
-  s.load_work = b.load_work;
+  s.load_work =
+      b.load_work + d.drive_work();  // the beam loads' and the support drive's on the disks
   s.disk_kinetic = d.KineticEnergy();
   for (int i = 0; i < d.num_disks(); ++i) s.disk_potential += d.mass(i) * g * d.y()[i];
   s.max_overlap = max_overlap;

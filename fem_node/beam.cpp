@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/drive.hpp"
+
 namespace gleb::fem {
 
 namespace {
@@ -97,33 +99,7 @@ Eigen::Matrix4d TimoshenkoElementMass(double rhoA, double rhoI, double phi, doub
   return rhoA * l / (210.0 * d) * mt + rhoI / (30.0 * d * l) * mr;
 }
 
-double Load::Value(double t) const {
-  double env = 0.0;
-  if (!envelope.empty()) {
-    if (t <= envelope.front().first) {
-      env = envelope.front().second;
-    } else if (t >= envelope.back().first) {
-      env = envelope.back().second;
-    } else {
-      // First point with time > t; t lies in [it-1, it).
-      auto it = std::upper_bound(envelope.begin(), envelope.end(), t,
-                                 [](double tt, const auto& p) { return tt < p.first; });
-      const auto& b = *it;
-      const auto& a = *(it - 1);
-      const double span = b.first - a.first;
-      env = span > 0 ? a.second + (b.second - a.second) * (t - a.first) / span : b.second;
-    }
-  }
-  double s = frequency > 0 ? std::sin(2.0 * std::numbers::pi * frequency * t + phase) : 1.0;
-  if (!sweep_frequencies.empty()) {
-    // The dwell t lies in (each starts at a whole number of periods: the drive is continuous).
-    const size_t i = static_cast<size_t>(
-        std::upper_bound(sweep_start.begin(), sweep_start.end(), t) - sweep_start.begin());
-    const size_t d = i == 0 ? 0 : i - 1;
-    s = std::sin(2.0 * std::numbers::pi * sweep_frequencies[d] * (t - sweep_start[d]) + phase);
-  }
-  return offset + env * s;
-}
+double Load::Value(double t) const { return DriveValue(*this, t); }
 
 BeamModel::BeamModel(const BeamParams& p) : p_(p) {
   std::string allowed;

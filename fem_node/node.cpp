@@ -44,14 +44,20 @@ BeamParams Params(const BeamSpec& b) {
   return p;
 }
 
-std::vector<Load> Loads(const std::vector<LoadSpec>& in) {
+/// The scene's loads as the FEM applies them. The support drive (the supports' acceleration
+/// a(t), up) is, in the supports' frame, the uniform inertial load -rho A a(t) (docs/forced.md,
+/// "Support motion"); rho_a = the beam's mass per length.
+std::vector<Load> Loads(const std::vector<LoadSpec>& in, double rho_a) {
   std::vector<Load> out;
   for (const auto& l : in) {
     Load o;
-    o.kind = l.type == "uniform" ? Load::Kind::kUniform : Load::Kind::kPoint;
+    const bool support = l.type == "support";
+    o.kind = l.type == "uniform" || support ? Load::Kind::kUniform : Load::Kind::kPoint;
     o.x = l.x;
-    o.offset = l.offset;
+    o.offset = support ? -rho_a * l.offset : l.offset;
     o.envelope = l.envelope;
+    if (support)
+      for (auto& [t, v] : o.envelope) v *= -rho_a;
     o.frequency = l.frequency;
     o.phase = l.phase;
     o.sweep_frequencies = l.sweep_frequencies;
@@ -68,7 +74,7 @@ class FemNode : public NodeLoop {
   FemNode(Bus* bus, const Scene& s)
       : NodeLoop(bus, s, {kNode, {kContactLoad}, true}),
         model_(Params(s.beam)),
-        loads_(Loads(s.beam.loads)) {
+        loads_(Loads(s.beam.loads, model_.mass_per_length())) {
     IntegratorOptions opt;
     opt.rho_infinity = s.beam.rho_infinity;
     opt.modes = s.beam.modes;
@@ -78,7 +84,8 @@ class FemNode : public NodeLoop {
     gravity_free_ = model_.ToFree(gravity_);
     u0_ = Eigen::VectorXd::Zero(model_.num_full_dof());
     if (s.beam.initial_state == "static")
-      u0_ = model_.StaticSolve(gravity_ + model_.LoadVector(Loads(s.beam.initial_loads), 0.0));
+      u0_ = model_.StaticSolve(
+          gravity_ + model_.LoadVector(Loads(s.beam.initial_loads, model_.mass_per_length()), 0.0));
     MakeModel();
     if (s.resume_step > 0)
       Restore();

@@ -31,7 +31,7 @@ gleb_target_defaults(gleb_test_forger)
 target_link_libraries(gleb_test_forger PRIVATE PkgConfig::LCM OpenSSL::Crypto)
 # (used by tests/faults/faults_test)
 # A stepped-sine sweep end to end against the FEM's frequency response (issue 16).
-gleb_add_test(NAME sweep_test SOURCES sweep_test.cpp LIBS gleb_inprocess_lib gleb_fem gleb_common
+gleb_add_test(NAME sweep_test SOURCES sweep_test.cpp LIBS gleb_inprocess_lib gleb_fem gleb_reference gleb_common
               LABELS integration TIMEOUT 300)
 target_compile_definitions(sweep_test PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                            GLEB_SWEEP="$<TARGET_FILE:gleb_sweep>")

@@ -16,9 +16,11 @@
 #include <fstream>
 #include <regex>
 
+#include "common/h5.hpp"
 #include "common/scene.hpp"
 #include "fem_node/beam.hpp"
 #include "launch/inprocess.hpp"
+#include "tests/reference/point_mass_modal.hpp"
 
 namespace gleb {
 namespace {
@@ -108,6 +110,88 @@ TEST(Sweep, ADriveTheWindowCannotResolveIsRefusedNamingBoth) {
   } catch (const SceneError& e) {
     EXPECT_NE(std::string(e.what()).find("longer than run.duration"), std::string::npos)
         << e.what();
+  }
+}
+
+// Support motion (docs/forced.md, "Support motion"): the stiff validation disk on the clamped
+// beam, the midspan force replaced by the supports' vertical acceleration a(t) = A(t)
+// sin(2 pi 10 t), A ramping 0 -> 3 m/s^2 over 0.1 s (below g: the disk stays on the beam). In
+// the supports' frame the beam and the disk feel gravity g + a(t): the independent point-mass
+// modal solution under that gravity and the scene's constant midspan force W (the weight, so
+// that the system starts at rest) is the reference (tests/reference). Measured: 0.029 % of
+// the peak-to-peak at n = 1 DEM step per window (bound 0.05 %), then first order in n in the
+// multi-rate compliant window: 0.27 / 0.97 / 2.1 % at n = 2 / 5 / 10.
+double SupportDriveError(int n_steps_per_window) {
+  std::string t = ReadTextFile(kSrc + "/scenes/validation_balanced.toml");
+  // The midspan force keeps only its constant part, the system's weight W (the start at rest
+  // on the straight beam); the supports' acceleration is the drive.
+  const size_t a = t.find("envelope = [[0.0, 0.0], [0.5, 0.02465]]");
+  t.replace(a, t.find("frequency = 5.0") + 15 - a,
+            "\n[[beam.loads]]\ntype = \"support\"\nenvelope = [[0.0, 0.0], [0.1, 3.0]]\n"
+            "frequency = 10.0");
+  t = ReplaceLine(t, "duration = 1.0", "duration = 0.3");
+  t = ReplaceLine(t, "window = 1e-4", "window = " + std::to_string(2e-5 * n_steps_per_window));
+  const std::string h5 =
+      (std::filesystem::temp_directory_path() / ("gleb_support_" + std::to_string(getpid()) + "_" +
+                                                 std::to_string(n_steps_per_window) + ".h5"))
+          .string();
+  t = ReplaceLine(t, "file = \"out/validation_balanced.h5\"", "file = \"" + h5 + "\"");
+  const Scene s = ParseScene(t, "support_drive.toml");
+  EXPECT_NE(s.beam.support(), nullptr);
+  {
+    Bus bus("memq://");
+    EXPECT_EQ(RunInProcess(&bus, s, false), 0);
+  }
+  auto f = h5::File::Open(h5);
+  const std::vector<double> tt = h5::Read(f.id(), "/dem/time");
+  const std::vector<double> y = h5::Read(f.id(), "/dem/y");
+  reference::PointMassBeamParams p;
+  p.point_mass = 1600 * M_PI * 0.02 * 0.02 * 2.5e-4;
+  p.modes = 16;
+  const auto g = [](double x) {
+    return 9.81 + 3.0 * std::min(x / 0.1, 1.0) * std::sin(2 * M_PI * 10 * x);
+  };
+  const std::vector<double> ref = reference::SimulateMidspan(
+      p, [](double) { return 5.4568e-3; }, tt.back(), 1e-5, tt, std::nullopt, g);
+  double lo = 1e300, hi = -1e300, err = 0;
+  for (size_t i = 0; i < tt.size(); ++i) {
+    lo = std::min(lo, ref[i]);
+    hi = std::max(hi, ref[i]);
+    err = std::max(err, std::fabs((y[i] - y[0]) - ref[i]));
+  }
+  std::filesystem::remove(h5);
+  return err / (hi - lo);
+}
+
+TEST(SupportMotion, TheDiskOnTheBeamFollowsThePointMassSolutionInTheSupportsFrame) {
+  const double e1 = SupportDriveError(1), e2 = SupportDriveError(2), e5 = SupportDriveError(5);
+  std::printf(
+      "support drive vs the point-mass solution, %% of the peak-to-peak: %.4f (n = 1), "
+      "%.4f (n = 2), %.4f (n = 5)\n",
+      100 * e1, 100 * e2, 100 * e5);
+  EXPECT_LT(e1, 5e-4);
+  // The multi-rate compliant window (n > 1) is first order in n (docs/forced.md, "Support
+  // motion": 0.27 / 0.97 / 2.1 % at n = 2 / 5 / 10).
+  EXPECT_LT(e1, e2);
+  EXPECT_LT(e2, e5);
+  EXPECT_LT(e5, 1.5e-2);
+}
+
+TEST(SupportMotion, IsADriveNotAnInitialLoadAndComesOnce) {
+  std::string t = ReadTextFile(kSrc + "/scenes/sweep_beam.toml");
+  const std::string drive =
+      "[[beam.loads]]\ntype = \"support\"\nenvelope = [[0.0, 1.0]]\nfrequency = 50.0\n";
+  for (const auto& [text, expect] : std::vector<std::pair<std::string, std::string>>{
+           {t + drive + drive, "a second type = \"support\" load"},
+           {t + "[[beam.initial_loads]]\ntype = \"support\"\noffset = 1.0\n",
+            "is a drive, not an initial load"}}) {
+    try {
+      ParseScene(text, "bad.toml");
+      ADD_FAILURE() << "accepted: " << expect;
+    } catch (const SceneError& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.toml:"), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -150,7 +150,10 @@ ModalData BuildModalData(const PointMassBeamParams& p) {
 std::vector<double> SimulateMidspan(const PointMassBeamParams& p,
                                     const std::function<double(double)>& force, double t_end,
                                     double dt, const std::vector<double>& sample_times,
-                                    std::optional<double> initial_static_force) {
+                                    std::optional<double> initial_static_force,
+                                    const std::function<double(double)>& gravity_of_t) {
+  // The constant modal load c is linear in gravity: scaled by G(t) / g.
+  const auto G = [&](double t) { return gravity_of_t ? gravity_of_t(t) / p.gravity : 1.0; };
   if (!(dt > 0) || !(t_end >= 0)) throw std::invalid_argument("bad dt / t_end");
   for (double ts : sample_times) {
     if (ts < 0 || ts > t_end * (1 + 1e-12)) throw std::invalid_argument("sample out of range");
@@ -190,14 +193,14 @@ std::vector<double> SimulateMidspan(const PointMassBeamParams& p,
   };
 
   const long steps = std::max(0L, static_cast<long>(std::ceil(t_end / dt - 1e-9)));
-  double f0 = force(0.0);
+  double f0 = force(0.0), s0 = G(0.0);
   for (long k = 0; k < steps && next < order.size(); ++k) {
     const double t0 = k * dt;
     const double t1 = std::min((k + 1) * dt, t_end);
     const double h = t1 - t0;
-    const double f1 = force(t1);
-    const Eigen::ArrayXd g0 = (a * f0 + c).array();
-    const Eigen::ArrayXd slope = (a * ((f1 - f0) / h)).array();
+    const double f1 = force(t1), s1 = G(t1);
+    const Eigen::ArrayXd g0 = (a * f0 + c * s0).array();
+    const Eigen::ArrayXd slope = (a * ((f1 - f0) / h) + c * ((s1 - s0) / h)).array();
     Eigen::ArrayXd e1, v1;
     const bool last = (k + 1 == steps);
     while (next < order.size() && (sample_times[order[next]] <= t1 || last)) {
@@ -209,6 +212,7 @@ std::vector<double> SimulateMidspan(const PointMassBeamParams& p,
     eta = e1.matrix();
     vel = v1.matrix();
     f0 = f1;
+    s0 = s1;
   }
   return out;
 }

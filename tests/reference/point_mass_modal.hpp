@@ -48,10 +48,14 @@ ModalData BuildModalData(const PointMassBeamParams& p);
 // Each decoupled oscillator of the coupled (modal M, K) system is integrated exactly for
 // the piecewise-linear interpolant of force on the grid k*dt, so dt only enters through
 // the interpolation of the force.
+// gravity_of_t (optional): gravity as a function of time, on the beam and the mass alike (the
+// supports' frame of a support drive a(t): g + a(t)); empty: p.gravity throughout. It is
+// interpolated piecewise linearly on the grid like the force.
 std::vector<double> SimulateMidspan(const PointMassBeamParams& p,
                                     const std::function<double(double)>& force, double t_end,
                                     double dt, const std::vector<double>& sample_times,
-                                    std::optional<double> initial_static_force = std::nullopt);
+                                    std::optional<double> initial_static_force = std::nullopt,
+                                    const std::function<double(double)>& gravity_of_t = {});
 
 // Lowest natural frequency of the coupled beam/point-mass system, Hz.
 double FundamentalFrequency(const PointMassBeamParams& p);

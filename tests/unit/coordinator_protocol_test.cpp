@@ -347,7 +347,8 @@ TEST(CoordinatorProtocol, AReadyOfAnotherBuildIsRefusedNamingTheNodeAndItsHost) 
   t.join();
   EXPECT_EQ(rc, 1);
   EXPECT_NE(err.find("dem_node on bighost: its build speaks protocol 0.0.9+deadbeefdeadbeef, "
-                     "the coordinator's " + ProtocolId()),
+                     "the coordinator's " +
+                     ProtocolId()),
             std::string::npos)
       << err;
 }
