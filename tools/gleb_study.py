@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """gleb_study: run a study of scenes, N at a time, resumably, and write its report.
 
-    build/tools/gleb_study paper [--jobs N] [--only PATTERN] [--out DIR] [--quick]
+    build/tools/gleb_study paper [--jobs N] [--only PATTERN] [--out DIR] [--quick] [--report-only]
+    build/tools/gleb_study paper ... --slurm [--partition P] [--time T] [--cpus-per-task C]
+                                         [--dry-run] [--no-wait] [--build DIR]
 
 Studies:
   paper   the 20 runs of Rattanadit et al. (2009): bending and free vibration of the five
@@ -18,6 +20,15 @@ in the report and the exit code (1); the other runs still finish; nothing alread
 removed. --quick runs the same pipeline on four shortened runs (the 159- and 318-disk layers,
 both kinds, with rolling resistance; every time in the scene scaled by QUICK_SCALE) for CI.
 
+--slurm submits the runs that are not complete as one Slurm array job instead (one task per
+run, DIR/slurm/STUDY.sbatch; --dry-run prints it and submits nothing): each task runs
+`gleb_study STUDY --run-one NAME` on its allocated host, which does for that run exactly what
+the local study does (the same skip, resume and result-file rules), its nodes as processes
+through launch/run_scene.sh in their own network namespace. The submitter waits for the array
+(bounded by the tasks' time limits), then collects the runs into the same report: a complete
+NAME.h5 is done, any other run failed with its task's last error line. --no-wait submits and
+exits; --report-only collects later. DIR and the build must be visible on the compute nodes.
+
 The report is DIR/report.md with its PNGs beside it (docs/study.md says what each shows).
 """
 import argparse
@@ -27,6 +38,7 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -194,6 +206,16 @@ def load_wall(out, run):
         pass
 
 
+def runner_args(runner, scene, resume):
+    """The command of one run: runner is gleb_inprocess's path (the local study: every node
+    as a thread) or a list, launch/run_scene.sh and its options (a Slurm task: the nodes as
+    processes in their own network namespace). Both take the same scene and resume from its
+    last checkpoint."""
+    if isinstance(runner, (list, tuple)):
+        return list(runner) + (["--resume"] if resume else []) + [scene]
+    return [runner, "--resume", "last", scene] if resume else [runner, scene]
+
+
 def start(run, out, runner):
     text, part = scene_for_run(run, out)
     scene = os.path.join(out, "scenes", run.name + ".toml")
@@ -203,8 +225,8 @@ def start(run, out, runner):
         os.remove(part)  # an interrupted attempt: never a finished result (that is NAME.h5)
     # A run stopped in the middle (Ctrl-C, a crash) goes on from its last checkpoint; its
     # result is bitwise the uninterrupted one (docs/checkpoint.md).
-    args = [runner, "--resume", "last", scene] if resumable(run, out, text) else [runner, scene]
-    run.resumed = len(args) > 2
+    run.resumed = resumable(run, out, text)
+    args = runner_args(runner, scene, run.resumed)
     run.log = open(os.path.join(out, "runs", run.name + ".log"), "a" if run.resumed else "w")
     if run.resumed:
         print(f"[gleb_study] {run.name}: resuming from its last checkpoint", flush=True)
@@ -263,9 +285,9 @@ def progress_line(runs, t0):
             f"{'; running ' + cur if cur else ''}; {eta}")
 
 
-def run_study(runs, out, runner, jobs):
-    os.makedirs(os.path.join(out, "runs"), exist_ok=True)
-    os.makedirs(os.path.join(out, "scenes"), exist_ok=True)
+def mark_complete(runs, out):
+    """Marks 'skipped' every run whose DIR/runs/NAME.h5 is complete and was made from the same
+    scene text (the local and the Slurm study alike: such a run is not run again)."""
     for r in runs:
         final = os.path.join(out, "runs", r.name + ".h5")
         text, _ = scene_for_run(r, out)
@@ -275,6 +297,12 @@ def run_study(runs, out, runner, jobs):
                 r.status, r.t, r.size = "skipped", r.duration, os.path.getsize(final)
                 r.message = "complete from an earlier run of the study, not rerun"
                 load_wall(out, r)
+
+
+def run_study(runs, out, runner, jobs):
+    os.makedirs(os.path.join(out, "runs"), exist_ok=True)
+    os.makedirs(os.path.join(out, "scenes"), exist_ok=True)
+    mark_complete(runs, out)
     pending = [r for r in runs if r.status == "pending"]
     # Largest first: the long runs do not end the study alone.
     pending.sort(key=lambda r: -r.duration * r.disks)
@@ -320,27 +348,334 @@ def run_study(runs, out, runner, jobs):
 
 
 # --------------------------------------------------------------------------------------------
+# Slurm: one array task per run (gleb_study --run-one NAME on the allocated host), the same
+# result files as the local study, collected into the same report.
+
+
+def run_one(run, out, build, src):
+    """An array task's work: the one run exactly as the local study runs it (skipped if
+    complete, resumed from its last checkpoint if it has one), its nodes as processes through
+    launch/run_scene.sh, which puts them in their own network namespace. Writes
+    DIR/slurm/NAME.json (status, message, wall) for the submitter; returns the exit code."""
+    runner = [os.path.join(src, "launch", "run_scene.sh"), "--build", build, "--overwrite"]
+    host = os.uname().nodename
+    job = os.environ.get("SLURM_ARRAY_JOB_ID", os.environ.get("SLURM_JOB_ID", ""))
+    task = os.environ.get("SLURM_ARRAY_TASK_ID", "")
+    print(f"[gleb_study] {run.name} on {host}"
+          f"{f' (Slurm job {job}, task {task})' if job else ''}", flush=True)
+    interrupted, _ = run_study([run], out, runner, 1)
+    os.makedirs(os.path.join(out, "slurm"), exist_ok=True)
+    with open(_task_path(out, run.name), "w") as f:
+        json.dump({"status": run.status, "message": run.message, "wall_s": run.wall,
+                   "resumed": run.resumed, "host": host, "job": job, "task": task,
+                   "finished": time.strftime("%Y-%m-%d %H:%M:%S %Z")}, f)
+    print(f"[gleb_study] {run.name}: {run.status}{' - ' + run.message if run.message else ''}",
+          flush=True)
+    if interrupted:
+        return 130
+    return 0 if run.status in ("done", "skipped") else 1
+
+
+def _task_path(out, name):
+    return os.path.join(out, "slurm", name + ".json")
+
+
+def load_task(out, name):
+    try:
+        with open(_task_path(out, name)) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def parse_slurm_time(t):
+    """sbatch --time (minutes, minutes:seconds, hours:minutes:seconds, days-hours,
+    days-hours:minutes, days-hours:minutes:seconds) in seconds, or None if malformed."""
+    m = re.fullmatch(r"(?:(\d+)-)?(\d+)(?::(\d+))?(?::(\d+))?", t.strip())
+    if not m:
+        return None
+    d, a, b, c = m.groups()
+    if d is not None:  # days-hours[:minutes[:seconds]]
+        return ((int(d) * 24 + int(a)) * 60 + int(b or 0)) * 60 + int(c or 0)
+    if c is not None:
+        return (int(a) * 60 + int(b)) * 60 + int(c)
+    return int(a) * 60 + int(b or 0)
+
+
+def format_slurm_time(s):
+    s = int(math.ceil(s))
+    return f"{s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+def default_time(runs):
+    """The time limit of every task when --time is not given: four times the estimated wall of
+    the largest run (measured on 2 cores: ~40 + 0.14 per disk wall seconds per simulated
+    second, docs/study/README.md), at least 10 min, rounded up to 10 min. A task that runs
+    out of time leaves its checkpoints: a resubmission resumes it."""
+    est = max(r.duration * (40 + 0.14 * r.disks) for r in runs)
+    return format_slurm_time(max(600, math.ceil(4 * est / 600) * 600))
+
+
+def sbatch_script(study, a, out, src, build, runs, limit):
+    """The array job: task i runs runs[i] (the names are in the script, which sbatch keeps a
+    copy of: a later submission cannot change what a queued task runs)."""
+    names = " ".join(r.name for r in runs)
+    env = {"GLEB_SOURCE_DIR": src, "MPLBACKEND": "Agg", "PYTHONDONTWRITEBYTECODE": "1"}
+    for k in ("GLEB_STUDY_CHECKPOINT_S", "GLEB_MEMORY_LIMIT"):
+        if os.environ.get(k):
+            env[k] = os.environ[k]
+    throttle = f"%{a.jobs}" if a.jobs else ""
+    cmd = [sys.executable, os.path.join(HERE, "gleb_study.py"), study] + \
+        (["--quick"] if a.quick else []) + ["--out", out, "--build", build]
+    L = ["#!/bin/bash",
+         f"# gleb_study {study}{' --quick' if a.quick else ''}: {len(runs)} runs as a Slurm array "
+         "job (written by tools/gleb_study.py --slurm).",
+         "# Task i runs the i-th name of 'runs' below (the same list: "
+         f"{os.path.join(out, 'slurm', study + '.list')}) with gleb_study --run-one NAME:",
+         "# the run's nodes through launch/run_scene.sh, in their own network namespace on the",
+         "# allocated host; the result is DIR/runs/NAME.h5, complete or not there at all.",
+         f"#SBATCH --job-name=gleb_{study}",
+         f"#SBATCH --array=0-{len(runs) - 1}{throttle}",
+         f"#SBATCH --output={os.path.join(out, 'slurm', study + '_%A_%a.log')}",
+         "#SBATCH --nodes=1",
+         "#SBATCH --ntasks=1",
+         f"#SBATCH --cpus-per-task={a.cpus_per_task}",
+         f"#SBATCH --time={limit}"]
+    if a.partition:
+        L.append(f"#SBATCH --partition={a.partition}")
+    L += ["set -u",
+          f"runs=({names})",
+          'name=${runs[$SLURM_ARRAY_TASK_ID]}']
+    L += [f"export {k}={_sh(v)}" for k, v in env.items()]
+    L += ["exec " + " ".join(_sh(c) for c in cmd) + ' --run-one "$name"', ""]
+    return "\n".join(L)
+
+
+def _sh(s):
+    return s if re.fullmatch(r"[A-Za-z0-9_./:=+,@%-]+", s) else "'" + s.replace("'", "'\\''") + "'"
+
+
+def _squeue(job):
+    """(pending, running) task counts of the job, None once Slurm no longer lists it, or an
+    error text if squeue failed otherwise."""
+    try:
+        p = subprocess.run(["squeue", "-h", "-r", "-j", job, "-o", "%t"], capture_output=True,
+                           text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        return f"squeue: {e}"
+    if p.returncode != 0:
+        if "Invalid job id" in p.stderr:
+            return None
+        return "squeue: " + (p.stderr.strip() or f"exit {p.returncode}")
+    st = p.stdout.split()
+    if not st:
+        return None
+    return sum(s == "PD" for s in st), sum(s != "PD" for s in st)
+
+
+def _last_error(path, pattern=None):
+    """The last line of a task log that reads like an error (or matches pattern: then None if
+    none does), else its last line."""
+    try:
+        with open(path, errors="replace") as f:
+            lines = [ln.strip() for ln in f.read().splitlines()[-200:] if ln.strip()]
+    except OSError:
+        return None
+    errs = [ln for ln in lines if re.search(
+        pattern or r"error|fail|stopp|guard|blow|cancel|killed|time limit", ln, re.I)]
+    if pattern:
+        return errs[-1] if errs else None
+    return errs[-1] if errs else (lines[-1] if lines else None)
+
+
+def slurm_study(study, runs, out, a, src, build):
+    """Submits the runs that are not complete as an array job, waits for it (bounded) and
+    collects the results. Returns (interrupted, wall, submitted) or None after --dry-run or
+    --no-wait (nothing to report yet)."""
+    mark_complete(runs, out)
+    pending = [r for r in runs if r.status == "pending"]
+    pending.sort(key=lambda r: -r.duration * r.disks)
+    if not pending:
+        print("[gleb_study] every run is complete: nothing to submit", flush=True)
+        return None if a.dry_run else (False, 0.0)
+    limit = a.time or default_time(pending)
+    script = sbatch_script(study, a, out, src, build, pending, limit)
+    if a.dry_run:
+        print(script, end="")
+        return None
+    if not shutil.which("sbatch"):
+        raise StudyError("--slurm: sbatch not found on PATH (install the Slurm client, Debian: "
+                         "slurm-client, or run without --slurm)")
+    sdir = os.path.join(out, "slurm")
+    os.makedirs(os.path.join(out, "runs"), exist_ok=True)
+    os.makedirs(os.path.join(out, "scenes"), exist_ok=True)
+    os.makedirs(sdir, exist_ok=True)
+    idfile = os.path.join(sdir, study + ".jobid")
+    if os.path.exists(idfile) and shutil.which("squeue"):
+        old = open(idfile).read().strip()
+        q = _squeue(old) if old else None
+        if isinstance(q, tuple):
+            raise StudyError(f"Slurm job {old} of this study in {out} is still queued or "
+                             f"running ({q[0]} tasks pending, {q[1]} running): wait for it, or "
+                             f"scancel {old}")
+    path = os.path.join(sdir, study + ".sbatch")
+    with open(path, "w") as f:
+        f.write(script)
+    with open(os.path.join(sdir, study + ".list"), "w") as f:
+        f.writelines(f"{i} {r.name}\n" for i, r in enumerate(pending))
+    for r in pending:  # an older task's word on this run is not this submission's
+        if os.path.exists(_task_path(out, r.name)):
+            os.remove(_task_path(out, r.name))
+    p = subprocess.run(["sbatch", "--parsable", path], capture_output=True, text=True,
+                       timeout=120)
+    if p.returncode != 0:
+        raise StudyError(f"sbatch refused {path} (exit {p.returncode}): "
+                         f"{p.stderr.strip() or p.stdout.strip()}")
+    job = p.stdout.strip().split(";")[0]
+    with open(idfile, "w") as f:
+        f.write(job + "\n")
+    t0 = time.time()
+    print(f"[gleb_study] submitted {len(pending)} runs as Slurm job {job} ({path}; time limit "
+          f"{limit} per task; logs {os.path.join(sdir, study + '_' + job + '_*.log')})",
+          flush=True)
+    if a.no_wait:
+        print(f"[gleb_study] not waiting: when squeue -j {job} lists nothing, "
+              f"gleb_study {study}{' --quick' if a.quick else ''} --out {out} --report-only "
+              "writes the report", flush=True)
+        return None
+    # Every task may wait for the one before it (one host, the whole of it per task): the
+    # bound is all the time limits one after the other, and 10 min for the queue.
+    bound = len(pending) * parse_slurm_time(limit) + 600
+    interrupted, last, shown, err_since = False, 0.0, None, None
+
+    def stop(signum, frame):  # noqa: ARG001
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, stop)
+    try:
+        while True:
+            q = _squeue(job)
+            if isinstance(q, str):  # the controller did not answer: try again, bounded
+                err_since = err_since or time.time()
+                if time.time() - err_since > 120:
+                    raise StudyError(f"Slurm job {job}: {q} (for 2 min); the job may still "
+                                     f"run: --report-only collects it")
+                q = shown or (len(pending), 0)
+            else:
+                err_since = None
+            ended = q is None
+            npend, nrun = (0, 0) if ended else q
+            done = sum(h5_complete(os.path.join(out, "runs", r.name + ".h5"))[0] for r in pending)
+            nend = len(pending) - npend - nrun
+            if (npend, nrun, done) != shown or time.time() - last > 30:
+                print(f"[gleb_study] Slurm job {job}: {npend} pending, {nrun} running, "
+                      f"{nend} ended ({done} done, {max(0, nend - done)} not), "
+                      f"{(time.time() - t0) / 60:.1f} min", flush=True)
+                shown, last = (npend, nrun, done), time.time()
+            if ended:
+                break
+            if time.time() - t0 > bound:
+                for r in pending:
+                    r.message = f"still in Slurm job {job} after {bound / 60:.0f} min"
+                break
+            time.sleep(2)
+    except KeyboardInterrupt:
+        interrupted = True
+        print(f"[gleb_study] stopped waiting; Slurm job {job} goes on (scancel {job} stops it; "
+              "--report-only collects it)", flush=True)
+        for r in pending:
+            r.message = f"still in Slurm job {job} (Ctrl-C stopped only the waiting)"
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    collect(pending, out, job, study)
+    return interrupted, time.time() - t0
+
+
+def collect(runs, out, job, study):
+    """The submitted runs' results: a complete NAME.h5 of the same scene text is done; any
+    other is failed, with the task's own word (DIR/slurm/NAME.json) or its log's last error
+    line."""
+    for i, r in enumerate(runs):
+        final = os.path.join(out, "runs", r.name + ".h5")
+        text, _ = scene_for_run(r, out)
+        complete, old = h5_complete(final)
+        task = load_task(out, r.name) or {}
+        if complete and old == text:
+            r.status, r.t, r.size = "done", r.duration, os.path.getsize(final)
+            r.resumed = bool(task.get("resumed"))
+            r.message = task.get("message", "") if task.get("status") == "done" else ""
+            load_wall(out, r)
+            continue
+        if r.message.startswith("still in Slurm job"):
+            r.status = "pending"
+            continue
+        log = os.path.join(out, "slurm", f"{study}_{job}_{i}.log")
+        why = task.get("message") if task.get("status") in ("failed", "interrupted") else None
+        if task.get("status") == "interrupted":  # Slurm's SIGTERM: its time limit, a cancel
+            cut = _last_error(log, r"CANCELLED|TIME LIMIT|PREEMPT|NODE FAIL")
+            why = (f"stopped by Slurm ({cut}); " if cut else "stopped; ") + \
+                "a resubmission resumes it from its last checkpoint"
+        why = why or _last_error(log) or "no result and no task log"
+        r.status, r.wall = "failed", task.get("wall_s")
+        r.message = f"{why} (Slurm job {job} task {i}{', ' + task['host'] if task.get('host') else ''}; {log})"
+
+
+# --------------------------------------------------------------------------------------------
 # Report
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="gleb_study", description=__doc__.splitlines()[0])
     ap.add_argument("study", help="study name: " + ", ".join(STUDIES))
-    ap.add_argument("--jobs", type=int, default=2, help="runs at a time (default 2)")
+    ap.add_argument("--jobs", type=int, default=None,
+                    help="runs at a time (default 2; with --slurm: at most N tasks at a time, "
+                         "default as many as Slurm gives)")
     ap.add_argument("--only", default="*", help="glob on run names, e.g. 'free_*' or '*_2385_*'")
     ap.add_argument("--out", default="out/study", help="output folder (default out/study)")
     ap.add_argument("--quick", action="store_true",
                     help="four shortened runs (159 and 318 disks), for CI")
     ap.add_argument("--report-only", action="store_true",
                     help="write the report from the runs already in DIR/runs, run nothing")
+    sl = ap.add_argument_group("Slurm (docs/study.md, 'Studies on Slurm')")
+    sl.add_argument("--slurm", action="store_true",
+                    help="submit the runs that are not complete as an array job (one task per "
+                         "run), wait for it and write the report")
+    sl.add_argument("--partition", help="sbatch --partition (default: the cluster's default)")
+    sl.add_argument("--time", help="sbatch --time of every task, e.g. 30, 2:00:00, 1-00:00:00 "
+                                   "(default: four times the largest run's estimated wall)")
+    sl.add_argument("--cpus-per-task", type=int, default=2,
+                    help="sbatch --cpus-per-task (default 2: the DEM and the rest of the run)")
+    sl.add_argument("--dry-run", action="store_true",
+                    help="print the sbatch script, submit nothing")
+    sl.add_argument("--no-wait", action="store_true",
+                    help="submit and exit; --report-only collects the runs later")
+    sl.add_argument("--build", help="the build directory with the nodes (default: the one of "
+                                    "gleb_inprocess); must be visible on the compute nodes")
+    ap.add_argument("--run-one", metavar="NAME", help=argparse.SUPPRESS)  # a Slurm task's work
     a = ap.parse_args(argv)
     try:
         if a.study not in STUDIES:
             raise StudyError(f"unknown study '{a.study}' (known: {', '.join(STUDIES)})")
-        if a.jobs < 1:
+        if a.jobs is not None and a.jobs < 1:
             raise StudyError(f"--jobs {a.jobs}: must be >= 1")
+        for flag, given in (("--partition", a.partition), ("--time", a.time),
+                            ("--dry-run", a.dry_run), ("--no-wait", a.no_wait)):
+            if given and not a.slurm:
+                raise StudyError(f"{flag} goes with --slurm")
+        if a.slurm and (a.report_only or a.run_one):
+            raise StudyError("--slurm submits the runs: not with --report-only or --run-one")
+        if a.time is not None and not parse_slurm_time(a.time):
+            raise StudyError(f"--time {a.time}: not an sbatch time (minutes, MM:SS, HH:MM:SS, "
+                             "D-HH, D-HH:MM or D-HH:MM:SS, more than 0)")
+        if a.cpus_per_task < 1:
+            raise StudyError(f"--cpus-per-task {a.cpus_per_task}: must be >= 1")
         src = find_source()
         runs = STUDIES[a.study](src, a.quick)
+        if a.run_one:
+            runs = [r for r in runs if r.name == a.run_one]
+            if not runs:
+                raise StudyError(f"--run-one {a.run_one}: no such run in study '{a.study}'"
+                                 f"{' --quick' if a.quick else ''}")
         runs = [r for r in runs if fnmatch.fnmatch(r.name, a.only)]
         if not runs:
             raise StudyError(f"--only '{a.only}' matches no run of study '{a.study}'")
@@ -354,9 +689,22 @@ def main(argv=None):
         except OSError as e:
             raise StudyError(f"--out {a.out}: cannot write there ({e.strerror})")
         interrupted, wall = False, 0.0
-        if not a.report_only:
+        if a.run_one or a.slurm:
+            build = os.path.abspath(a.build) if a.build else \
+                os.path.dirname(os.path.dirname(find_runner(src)))
+            if not os.access(os.path.join(build, "coordinator", "coordinator"), os.X_OK):
+                raise StudyError(f"--build {build}: no coordinator/coordinator there (the build "
+                                 "directory of gleb, visible on the compute nodes)")
+        if a.run_one:
+            return run_one(runs[0], out, build, src)
+        if a.slurm:
+            res = slurm_study(a.study, runs, out, a, src, build)
+            if res is None:  # --dry-run, --no-wait: nothing to report yet
+                return 0
+            interrupted, wall = res
+        elif not a.report_only:
             runner = find_runner(src)
-            interrupted, wall = run_study(runs, out, runner, a.jobs)
+            interrupted, wall = run_study(runs, out, runner, a.jobs or 2)
         else:
             for r in runs:
                 final = os.path.join(out, "runs", r.name + ".h5")
@@ -365,6 +713,10 @@ def main(argv=None):
                 r.size = os.path.getsize(final) if ok else None
                 if ok:
                     load_wall(out, r)
+                else:  # a Slurm task's own word on it, if one ran it
+                    task = load_task(out, r.name)
+                    if task and task.get("status") in ("failed", "interrupted"):
+                        r.status, r.message = task["status"], task.get("message", "")
         sys.path.insert(0, HERE)
         import study_report  # noqa: E402
 

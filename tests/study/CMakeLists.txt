@@ -13,3 +13,14 @@ set_tests_properties(PaperScenes.MatchTheirGenerator PROPERTIES LABELS unit TIME
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 # Runs the coordinator binary, which the sanitizer build (unit and verification tests) lacks.
 set_tests_properties(PaperScenes.AllPassTheSceneCheck PROPERTIES LABELS integration TIMEOUT 60)
+# The quick study's two 159-disk runs on a real single-node Slurm (issue 17): munged, slurmctld
+# and slurmd started by the test as root in a scratch directory, inside a private network
+# namespace; --dry-run, submission, collection into the report, nothing resubmitted, a task
+# stopped by scancel resumed from its checkpoint by the resubmission. Skipped (exit 77) when not
+# root or Debian's slurmctld, slurmd, slurm-client and munge are not installed.
+add_test(NAME StudySlurm.QuickStudySubmittedRunAndReported
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm_quick.py
+                 ${CMAKE_BINARY_DIR}/tools/gleb_study ${CMAKE_CURRENT_BINARY_DIR}/slurm)
+set_tests_properties(StudySlurm.QuickStudySubmittedRunAndReported PROPERTIES
+                     LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
