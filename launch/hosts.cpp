@@ -6,7 +6,8 @@
 //
 // SSH is the ssh destination ("-": this host, no ssh), GLEB the source tree and BUILD the
 // build directory on that host, URL the LCM URL the node uses there (udpm ttl=1 out of the
-// host's interface). Errors name the file, line, key and what is allowed; exit 2.
+// host's interface; bus.ttl = 0 when every node is on one host). Errors name the file, line, key
+// and what is allowed; exit 2.
 //
 //   gleb_hosts HOSTS.toml --nodes "fem_node dem_node logger_node" [--gleb DIR] [--build DIR]
 #include <toml++/toml.h>
@@ -96,9 +97,14 @@ int Main(int argc, char** argv) {
     }
     Only(file, t, "the file", {"bus", "hosts", "nodes"});
     std::string group = "239.255.76.67";
-    int64_t port = 7667, rbuf = 8388608;
+    int64_t port = 7667, rbuf = 8388608, ttl = 1;
+    const toml::node* ttl_node = nullptr;
     if (const auto* b = t["bus"].as_table()) {
-      Only(file, *b, "[bus]", {"group", "port", "recv_buf_size"});
+      Only(file, *b, "[bus]", {"group", "port", "recv_buf_size", "ttl"});
+      if (const auto* tl = b->get("ttl")) {
+        ttl = Int(file, *tl, "bus.ttl", 0, 1);
+        ttl_node = tl;
+      }
       if (const auto* g = b->get("group")) {
         group = Str(file, *g, "bus.group");
         unsigned a = 0, x = 0, y = 0, z = 0;
@@ -174,19 +180,28 @@ int Main(int argc, char** argv) {
       if (!where.count(n))
         throw Error(file + ": nodes." + n + " is missing: the scene needs " + allowed +
                     ", each on a host");
-    // The coordinator first: the launcher starts the others, then it.
+    // ttl = 0 keeps the traffic on one host: only when every process runs on the same one.
+    std::set<std::string> used;
+    for (const auto& [n, h] : where) used.insert(h);
+    if (ttl == 0 && used.size() > 1)
+      throw Error(At(file, *ttl_node) +
+                  ": bus.ttl = 0 keeps the traffic on one host, but the nodes run on " +
+                  std::to_string(used.size()) + " hosts: use ttl = 1 (one LAN)");
+    const std::string opts = "?ttl=" + std::to_string(ttl);
+    // The coordinator last: the launcher starts the others, then it.
     for (const auto& n : need) {
       if (n == "coordinator") continue;
       const Host& x = hs[where[n]];
-      std::printf("%s %s %s %s %s udpm://%s:%lld?ttl=1&iface=%s&recv_buf_size=%lld\n", n.c_str(),
+      std::printf("%s %s %s %s %s udpm://%s:%lld%s%s&recv_buf_size=%lld\n", n.c_str(),
                   where[n].c_str(), x.ssh.c_str(), x.gleb.c_str(), x.build.c_str(), group.c_str(),
-                  static_cast<long long>(port), x.iface.c_str(), static_cast<long long>(rbuf));
+                  static_cast<long long>(port), opts.c_str(),
+                  ttl == 1 ? ("&iface=" + x.iface).c_str() : "", static_cast<long long>(rbuf));
     }
     const Host& c = hs[where["coordinator"]];
-    std::printf("coordinator %s %s %s %s udpm://%s:%lld?ttl=1&iface=%s&recv_buf_size=%lld\n",
+    std::printf("coordinator %s %s %s %s udpm://%s:%lld%s%s&recv_buf_size=%lld\n",
                 where["coordinator"].c_str(), c.ssh.c_str(), c.gleb.c_str(), c.build.c_str(),
-                group.c_str(), static_cast<long long>(port), c.iface.c_str(),
-                static_cast<long long>(rbuf));
+                group.c_str(), static_cast<long long>(port), opts.c_str(),
+                ttl == 1 ? ("&iface=" + c.iface).c_str() : "", static_cast<long long>(rbuf));
     return 0;
   } catch (const Error& e) {
     std::fprintf(stderr, "gleb_hosts: %s\n", e.what());

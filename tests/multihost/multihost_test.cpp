@@ -245,6 +245,8 @@ TEST(MultiHost, BadHostsAreRefusedBeforeTheFirstStepNamingTheHostAndTheDifferenc
        kNodes, "the scene v.toml there differs from this one (hash 0123456789abcdef, here"},
       {"multicast not out of the named interface", with(1, [](HostSpec& h) { h.iface = "eth1"; }),
        kNodes, "leaves this host by eth0 (the kernel's route for it), not iface=eth1"},
+      {"ttl = 0 across hosts", Three(), kNodes + "[bus]\nttl = 0\n",
+       "bus.ttl = 0 keeps the traffic on one host, but the nodes run on 3 hosts"},
       {"a node on no host", Three(), "coordinator = \"a\"\nlogger_node = \"a\"\ndem_node = \"b\"\n",
        "nodes.fem_node is missing"},
       {"a host that is not defined", Three(),
