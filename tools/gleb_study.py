@@ -128,7 +128,102 @@ def paper_runs(src, quick):
     return runs
 
 
-STUDIES = {"paper": paper_runs}
+# --------------------------------------------------------------------------------------------
+# The forced-vibration study (issue 16, docs/forced.md): stepped-sine sweeps of the supports'
+# acceleration through each layer's resonance, up and down, at three amplitudes.
+
+FORCED_LAYERS = (159, 318, 636)
+# The drive's amplitude (m/s^2): small (linear, the free-vibration regime), medium, and large
+# enough that the layer leaves the beam in part of the cycle (its resonance multiplies the
+# supports' acceleration about tenfold).
+FORCED_AMPLITUDES = {"small": 0.02, "medium": 0.2, "large": 2.0}
+# Whole periods per dwell by layer: the layers' free vibration decays in 5.4, 3.2 and 1.9
+# periods (decay rates 9.0, 11.8, 14.7 /s at 48.6, 37.7, 28.6 Hz, docs/study/report.md), so
+# the steady state is reached well within them.
+FORCED_PERIODS = {159: 24, 318: 16, 636: 12}
+FORCED_RATIOS = [round(0.85 + 0.3 * i / 9, 4) for i in range(10)]  # f / f_free, up
+
+
+def free_frequency(src, n):
+    """The layer's free-vibration frequency with rolling resistance from the committed paper
+    study (docs/study/report.json: the damped-sine fit), else the mass-loaded f0/sqrt(1+mu)."""
+    try:
+        with open(os.path.join(src, "docs", "study", "report.json")) as f:
+            for r in json.load(f)["runs"]:
+                if r.get("name") == f"free_{n}_roll" and r.get("f_fit"):
+                    return float(r["f_fit"])
+    except (OSError, ValueError, KeyError):
+        pass
+    sys.path.insert(0, os.path.join(src, "scenes", "paper"))
+    import generate  # noqa: E402
+
+    m_layer, m_beam = generate.masses(n)
+    return 89.06 / math.sqrt(1 + m_layer / m_beam)
+
+
+def forced_runs(src, quick):
+    """One run per layer and amplitude: the close-packed layer (with rolling resistance) on the
+    straight beam, a first dwell at the lowest frequency while the drive ramps up from 0 (the
+    layer lands and settles), then the sweep up through the ratios and down again, each dwell
+    from the last one's state (docs/forced.md)."""
+    sys.path.insert(0, os.path.join(src, "scenes", "paper"))
+    import generate  # noqa: E402
+
+    runs = []
+    layers = (159,) if quick else FORCED_LAYERS
+    amps = {k: v for k, v in FORCED_AMPLITUDES.items() if not quick or k != "medium"}
+    ratios = [0.9, 1.0, 1.1] if quick else FORCED_RATIOS
+    for n in layers:
+        f_free = free_frequency(src, n)
+        periods = 6 if quick else FORCED_PERIODS[n]
+        up = [round(r * f_free, 3) for r in ratios]
+        freqs = [up[0]] + up + up[::-1]
+        starts, t = [], 0.0
+        for f in freqs:
+            starts.append(t)
+            t += periods / f
+        end = t
+        duration = math.ceil(end / 2e-4 - 1e-9) * 2e-4
+        # Force-chain snapshots in the last period of the up sweep's dwell nearest f_free: at
+        # the top (the supports' acceleration up, largest) and the bottom of the cycle.
+        i = 1 + min(range(len(up)), key=lambda k: abs(up[k] - f_free))
+        f_i, t_last = freqs[i], starts[i] + (periods - 1) / freqs[i]
+        tops = [round((t_last + q / f_i) / WINDOW) * WINDOW for q in (0.25, 0.75)]
+        _, text = generate.scene("free", n, True)
+        for name_amp, a in amps.items():
+            name = f"forced_{n}_{name_amp}"
+            head = (f"# gleb_study forced (docs/forced.md): the {n}-disk layer with rolling "
+                    f"resistance, the supports driven\n# at {a:g} m/s^2 ({a / 9.81:.3g} g), "
+                    f"stepped sine {up[0]:g} .. {up[-1]:g} .. {up[0]:g} Hz around its free "
+                    f"vibration ({f_free:.3f} Hz),\n# {periods} whole periods per dwell; the "
+                    "first dwell lands the layer while the drive ramps up.\n")
+            body = text.split("[run]", 1)[1]
+            body = re.sub(r'^name = ".*"$', f'name = "{name}"', body, count=1, flags=re.M)
+            body = re.sub(r"^duration = .*$", f"duration = {duration:.6g}", body, count=1,
+                          flags=re.M)
+            body = body.replace(f'file = "out/paper/free_{n}_roll.h5"',
+                                f'file = "out/forced/{name}.h5"')
+            body = re.sub(r"^disk_interval = .*$", "disk_interval = 0.1", body, count=1,
+                          flags=re.M)
+            body = re.sub(r"^snapshot_times = .*$",
+                          f"snapshot_times = [{tops[0]:.6g}, {tops[1]:.6g}]", body, count=1,
+                          flags=re.M)
+            body = re.sub(r"^spectrum = .*$", "spectrum = false", body, count=1, flags=re.M)
+            body = re.sub(r"^spectrum_from = .*\n", "", body, count=1, flags=re.M)
+            load = ("\n[[beam.loads]]\ntype = \"support\"\n"
+                    f"envelope = [[0.0, 0.0], [{starts[1]:.6g}, {a:g}]]\n"
+                    f"sweep_frequencies = [{', '.join(f'{f:g}' for f in freqs)}]\n"
+                    f"sweep_periods = {periods}\n")
+            body = body.replace("gravity = true\n", "gravity = true\n" + load, 1)
+            r = Run(name, head + "[run]" + body, "forced", n, True, duration)
+            r.amplitude, r.f_free, r.freqs, r.periods = a, f_free, freqs, periods
+            r.level, r.snapshots = name_amp, tops
+            runs.append(r)
+    return runs
+
+
+STUDIES = {"paper": paper_runs, "forced": forced_runs}
+REPORTS = {"paper": "study_report", "forced": "forced_report"}
 
 
 # --------------------------------------------------------------------------------------------
@@ -718,9 +813,10 @@ def main(argv=None):
                     if task and task.get("status") in ("failed", "interrupted"):
                         r.status, r.message = task["status"], task.get("message", "")
         sys.path.insert(0, HERE)
-        import study_report  # noqa: E402
+        import importlib  # noqa: E402
 
-        path = study_report.write(runs, out, a, wall, interrupted)
+        report = importlib.import_module(REPORTS[a.study])
+        path = report.write(runs, out, a, wall, interrupted)
         print(f"[gleb_study] report: {path}")
         bad = [r for r in runs if r.status not in ("done", "skipped")]
         for r in bad:

@@ -24,3 +24,10 @@ add_test(NAME StudySlurm.QuickStudySubmittedRunAndReported
 set_tests_properties(StudySlurm.QuickStudySubmittedRunAndReported PROPERTIES
                      LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77
                      ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+# The forced-vibration study's pipeline (gleb_study forced --quick, issue 16): two short sweeps
+# of the 159-disk layer's supports, their report and figures, no rerun.
+add_test(NAME StudyForcedQuick.SweepsReportsAndSkips
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_forced_quick.py
+                 ${CMAKE_BINARY_DIR}/tools/gleb_study ${CMAKE_CURRENT_BINARY_DIR}/forced_quick)
+set_tests_properties(StudyForcedQuick.SweepsReportsAndSkips PROPERTIES LABELS integration
+                     TIMEOUT 300 ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
