@@ -92,14 +92,23 @@ inline double MemoryAvailable() {
 inline void CheckMemory(const Scene& s) {
   const double need = MemoryEstimate(s), have = MemoryAvailable();
   if (have > 0 && need > have) {
-    char b[320];
+    // In GB, or MB below 1 GB (a small limit read "0.0 GB").
+    const auto size = [](double bytes) {
+      char v[32];
+      if (bytes >= 1e9)
+        std::snprintf(v, sizeof v, "%.1f GB", bytes / 1e9);
+      else
+        std::snprintf(v, sizeof v, "%.0f MB", bytes / 1e6);
+      return std::string(v);
+    };
+    char b[360];
     std::snprintf(b, sizeof b,
-                  ": a run of this scene needs about %.1f GB of memory (dem disks %zu, "
+                  ": a run of this scene needs about %s of memory (dem disks %zu, "
                   "beam.elements %d: 1.3 kB per disk and 36 dense matrices of the beam's "
-                  "degrees of freedom), this machine has %.1f GB (physical memory, its cgroup's "
+                  "degrees of freedom), this machine has %s (physical memory, its cgroup's "
                   "memory.max or $GLEB_MEMORY_LIMIT)",
-                  need / 1e9, s.needs_dem() ? s.dem.disks.size() : size_t{0},
-                  s.needs_fem() ? s.beam.elements : 0, have / 1e9);
+                  size(need).c_str(), s.needs_dem() ? s.dem.disks.size() : size_t{0},
+                  s.needs_fem() ? s.beam.elements : 0, size(have).c_str());
     throw SceneError(s.path + b);
   }
 }

@@ -66,10 +66,11 @@ TEST(MemoryEstimate, AboveTheLimitTheSceneIsRefusedNamingTheKeys) {
   setenv("GLEB_MEMORY_LIMIT", "1e12", 1);
   EXPECT_NO_THROW(CheckMemory(s));
   unsetenv("GLEB_MEMORY_LIMIT");
-  EXPECT_NE(msg.find("needs about 0.2 GB of memory (dem disks 100000, beam.elements 50"),
-            std::string::npos)
+  // 30 MB + 1.3 kB x 100 000 disks + the beam's matrices: about 160 MB, in MB below 1 GB.
+  EXPECT_NE(msg.find("needs about 1"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(" MB of memory (dem disks 100000, beam.elements 50"), std::string::npos)
       << msg;
-  EXPECT_NE(msg.find("this machine has 0.1 GB"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("this machine has 100 MB"), std::string::npos) << msg;
 }
 
 }  // namespace
