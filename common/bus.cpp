@@ -17,6 +17,8 @@
 #include <cstring>
 #include <fstream>
 #include <lcm/lcm-cpp.hpp>
+#include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -29,19 +31,33 @@ constexpr auto kWatchdogPeriod = std::chrono::milliseconds(5);
 /// A waiter that is not the reader re-checks at least this often whether it may read.
 constexpr auto kFollowerSlice = std::chrono::microseconds(200);
 
-/// The value of option `key` in the URL's query ("" if absent).
-std::string UrlOption(const std::string& url, const std::string& key) {
+/// The URL's options as LCM reads them (lcm_parse_url: "key=value" split on ',' and '&', a
+/// later value replacing an earlier one), checked: each key once, and only the keys we know,
+/// so that nothing reaches LCM that the checks here did not see (a second ttl, say).
+std::map<std::string, std::string> UrlOptions(const std::string& url) {
+  static const std::set<std::string> kKnown = {"ttl",           "recv_buf_size", "iface",
+                                               "spin_us",       "fault_loss",    "fault_dup",
+                                               "fault_reorder", "fault_seed"};
+  std::map<std::string, std::string> out;
   const size_t q = url.find('?');
-  if (q == std::string::npos) return "";
+  if (q == std::string::npos) return out;
   size_t b = q + 1;
   while (b <= url.size()) {
-    size_t e = url.find('&', b);
+    size_t e = url.find_first_of(",&", b);
     if (e == std::string::npos) e = url.size();
     const std::string opt = url.substr(b, e - b);
-    if (opt.rfind(key + "=", 0) == 0) return opt.substr(key.size() + 1);
     b = e + 1;
+    if (opt.empty()) continue;
+    const size_t eq = opt.find('=');
+    const std::string k = opt.substr(0, eq), v = eq == std::string::npos ? "" : opt.substr(eq + 1);
+    if (!kKnown.count(k))
+      throw std::runtime_error("bus URL '" + url + "': option '" + k +
+                               "' is not allowed (known: ttl, recv_buf_size, iface, spin_us, "
+                               "fault_loss, fault_dup, fault_reorder, fault_seed)");
+    if (!out.emplace(k, v).second)
+      throw std::runtime_error("bus URL '" + url + "': option '" + k + "' given twice");
   }
-  return "";
+  return out;
 }
 
 /// The interface the kernel sends multicast to `group` out of (its route), or throws.
@@ -89,7 +105,12 @@ void CheckUrl(const std::string& url) {
     throw std::runtime_error("bus URL '" + url +
                              "' is not allowed: use memq://, udpm://...?ttl=0 (one host) or "
                              "udpm://...?ttl=1&iface=NAME (hosts on one LAN, docs/multihost.md)");
-  const std::string ttl = UrlOption(url, "ttl"), iface = UrlOption(url, "iface");
+  const auto opts = UrlOptions(url);
+  const auto get = [&](const char* k) {
+    const auto i = opts.find(k);
+    return i == opts.end() ? std::string() : i->second;
+  };
+  const std::string ttl = get("ttl"), iface = get("iface");
   if (ttl == "0") {
     if (!iface.empty())
       throw std::runtime_error("bus URL '" + url +
@@ -115,7 +136,9 @@ void CheckUrl(const std::string& url) {
   // is refused, a multicast route must be set on purpose.
   {
     in_addr g{};
-    inet_pton(AF_INET, group.c_str(), &g);
+    if (inet_pton(AF_INET, group.c_str(), &g) != 1 || (ntohl(g.s_addr) >> 28) != 14)
+      throw std::runtime_error("bus URL '" + url + "': '" + group +
+                               "' is not an IPv4 multicast group (224.0.0.0 to 239.255.255.255)");
     std::ifstream rt("/proc/net/route");
     std::string line, dev, best_dev;
     std::getline(rt, line);  // header
@@ -171,7 +194,7 @@ std::string TakeSpin(const std::string& url, std::optional<std::chrono::microsec
   std::string kept;
   size_t b = q + 1;
   while (b <= url.size()) {
-    size_t e = url.find('&', b);
+    size_t e = url.find_first_of(",&", b);
     if (e == std::string::npos) e = url.size();
     const std::string opt = url.substr(b, e - b);
     if (opt.rfind("spin_us=", 0) == 0) {

@@ -16,7 +16,8 @@ inline constexpr const char* kVersion = "0.1.0";
 /// The build's protocol: kVersion and the LCM fingerprints of every message type, e.g.
 /// "0.1.0+3f2a..." (16 hex digits). Nodes of builds that differ in it cannot run together: the
 /// coordinator's HEADER carries it (version) and every node's READY (protocol); a difference
-/// is refused naming the node and its host (docs/multihost.md).
+/// is refused naming the node and its host (docs/multihost.md), as far as HEADER and STATUS
+/// still decode (the multi-host launcher compares it before the start in any case).
 std::string ProtocolId();
 
 /// The host name this node reports (STATUS host, errors): SetHostName (--host), else the

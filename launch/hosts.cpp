@@ -13,6 +13,7 @@
 #include <toml++/toml.h>
 
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -88,6 +89,13 @@ int Main(int argc, char** argv) {
     return app.exit(e);
   }
   try {
+    for (const auto& [what, v] : {std::pair{"--gleb", gleb}, std::pair{"--build", build}})
+      for (const char c : v)
+        if (!(std::isalnum(static_cast<unsigned char>(c)) ||
+              std::string("/_.-+").find(c) != std::string::npos))
+          throw Error(std::string(what) + " '" + v +
+                      "': the path goes onto the hosts' command lines: letters, digits and the "
+                      "characters '/_.-+' only");
     toml::table t;
     try {
       t = toml::parse_file(file);
@@ -134,6 +142,10 @@ int Main(int argc, char** argv) {
       if (const auto* s = h->get("ssh")) {
         x.ssh = Str(file, *s, "hosts." + name + ".ssh");
         CheckWord(file, *s, "hosts." + name + ".ssh", x.ssh, "_.-@:");
+        if (x.ssh[0] == '-')
+          throw Error(At(file, *s) + ": hosts." + name + ".ssh = '" + x.ssh +
+                      "' starts with '-' (ssh would read it as an option); leave ssh out for "
+                      "this host");
       }
       const auto* i = h->get("interface");
       if (!i)

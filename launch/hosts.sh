@@ -5,12 +5,18 @@
 # plan (build/launch/gleb_hosts): one line per process, the coordinator last:
 #   NODE HOST SSH GLEB BUILD URL        (SSH "-": this host, no ssh)
 
+# The remote login shell must be bash (the commands are quoted with printf %q).
 # shellcheck disable=SC2206
-ssh_cmd=(${GLEB_SSH:-ssh -o BatchMode=yes -o ConnectTimeout=5})
+set -f; ssh_cmd=(${GLEB_SSH:-ssh -o BatchMode=yes -o ConnectTimeout=5 -o ServerAliveInterval=5 -o ServerAliveCountMax=3}); set +f
+# Every check, copy and clean-up on a host ends within this (a hung mount, a stuck ssh).
+HOST_TIMEOUT=${GLEB_HOST_TIMEOUT:-30}
 
-# on DEST CMD: the shell command CMD on the host (DEST "-": here), stdin passed on.
+# runner DEST: the command that runs a shell command on the host (DEST "-": here).
+runner() { if [ "$1" = "-" ]; then echo bash -c; else printf '%s\n' "${ssh_cmd[@]}" "$1"; fi; }
+# on DEST CMD: CMD on the host, stdin passed on, bounded by HOST_TIMEOUT.
 on() {
-  if [ "$1" = "-" ]; then bash -c "$2"; else "${ssh_cmd[@]}" "$1" "$2"; fi
+  local r; mapfile -t r < <(runner "$1")
+  timeout "$HOST_TIMEOUT" "${r[@]}" "$2"
 }
 qq() { printf '%q' "$1"; }
 
@@ -34,8 +40,15 @@ hosts_cleanup() {
   for d in $(echo "$plan" | awk '$3 != "-" {print $3}' | sort -u); do
     on "$d" "rm -rf /tmp/gleb_key.$rid.remote" < /dev/null > /dev/null 2>&1 &
   done
-  wait 2>/dev/null
+  wait 2>/dev/null  # each bounded by HOST_TIMEOUT
   rm -rf "${lifedir:-/nonexistent}" ${keydir:+"$keydir"}
+}
+
+# Stopping across hosts (run_scene.sh's stop_all calls it first): the lifeline ends, so every
+# remote_node.sh stops its process (SIGTERM, then SIGKILL after 5 s); the local ends (ssh, or
+# this host's remote_node.sh) get SIGTERM too, and stop_all waits for them, bounded.
+hosts_stop() {
+  if [ -n "${lifeline_fd:-}" ]; then exec {lifeline_fd}>&-; lifeline_fd=""; fi
 }
 
 # Every host before the first step: reachable, the node built there, its build's protocol
@@ -46,21 +59,36 @@ hosts_preflight() {
   here_check=$("$(bin coordinator)" --scene "$scene" --check "${rs[@]}") || return 2
   want_hash=$(sed -n 's/^hash: //p' <<< "$here_check")
   want_proto=$(sed -n 's/^protocol: //p' <<< "$here_check")
+  # Paths go onto the hosts' command lines: plain characters only (no quoting surprises).
+  local p
+  for p in "$PWD" "$scene" ${output:+"$output"}; do
+    case "$p" in *[!A-Za-z0-9_./+-]*)
+      echo "run_scene: --hosts: the path '$p' holds a character other than letters, digits and _./+- (the hosts' command lines carry it): use a plain path" >&2
+      return 2 ;;
+    esac
+  done
   while read -r n h dest g b u; do
     label[$n]="$n on $h"
-    local exe="$b/$n/$n" where="host $h (ssh $dest)"
+    local exe="$b/$n/$n" where="host $h (ssh $dest)" extra=""
     [ "$dest" = "-" ] && where="host $h (this host)"
     case "$unreachable" in *" $dest "*) continue ;; esac
-    out=$(on "$dest" "cd $(qq "$PWD") 2>/dev/null || { echo 'gleb-preflight: no directory $PWD there'; exit 90; }
-[ -x $(qq "$exe") ] || { echo 'gleb-preflight: $n is not built there ($exe)'; exit 91; }
-[ -f $(qq "$scene") ] || { echo 'gleb-preflight: no scene file $scene in $PWD there'; exit 92; }
-$(qq "$exe") --scene $(qq "$scene") --url $(qq "$u") --host $(qq "$h") --check ${rs[*]} 2>&1" \
+    # The logger's host: an earlier result there is not replaced without --overwrite.
+    [ "$n" = logger_node ] && [ -n "$output" ] && [ "$overwrite" -eq 0 ] && extra="
+[ -e $output ] && { echo 'gleb-preflight: $output exists there (a previous result): pass --overwrite to replace it'; exit 94; }"
+    out=$(on "$dest" "cd $PWD 2>/dev/null || { echo 'gleb-preflight: no directory $PWD there'; exit 90; }
+[ -x $exe ] || { echo 'gleb-preflight: $n is not built there ($exe)'; exit 91; }
+[ -f $scene ] || { echo 'gleb-preflight: no scene file $scene in $PWD there'; exit 92; }
+[ -f $g/launch/remote_node.sh ] || { echo 'gleb-preflight: no $g/launch/remote_node.sh there'; exit 93; }$extra
+$exe --scene $scene --url $(qq "$u") --host $h --check ${rs[*]} 2>&1" \
       < /dev/null 2>&1); rc=$?
-    if [ $rc -eq 255 ] && [ "$dest" != "-" ]; then
+    if [ $rc -eq 124 ]; then
+      bad="$bad
+  $where: no answer within $HOST_TIMEOUT s (GLEB_HOST_TIMEOUT)"
+    elif [ $rc -eq 255 ] && [ "$dest" != "-" ]; then
       unreachable="$unreachable$dest "
       bad="$bad
   $where cannot be reached: $(echo "$out" | tail -n 1)"
-    elif [ $rc -ge 90 ] && [ $rc -le 92 ]; then
+    elif [ $rc -ge 90 ] && [ $rc -le 94 ]; then
       bad="$bad
   $where: $(echo "$out" | sed -n 's/^gleb-preflight: //p' | tail -n 1)"
     elif [ $rc -ne 0 ]; then
@@ -97,21 +125,32 @@ start_on_hosts() {
   trap hosts_cleanup EXIT
   hosts_preflight || return 2
   for d in $(echo "$plan" | awk '$3 != "-" {print $3}' | sort -u); do
-    on "$d" "umask 077 && mkdir -p /tmp/gleb_key.$rid.remote && cat > /tmp/gleb_key.$rid.remote/key" \
+    # Our own directory (mode 700), or one that is already ours (hosts sharing /tmp).
+    local kd="/tmp/gleb_key.$rid.remote"
+    on "$d" "umask 077 && { mkdir -m 700 $kd 2>/dev/null || { [ -d $kd ] && [ ! -L $kd ] && [ -O $kd ]; }; } && cat > $kd/key" \
       < "$key" || { echo "run_scene: cannot copy the run's key to $d" >&2; return 1; }
   done
   # The lifeline: every process's stdin, whose only writer is this launcher. When the
   # launcher ends (even by SIGKILL), every remote_node.sh sees its end and stops its process.
   lifedir=$(mktemp -d /tmp/gleb_life.XXXXXX)
   mkfifo "$lifedir/lifeline"
+  # Opened read-write first (never blocks), then every process reads a read-only copy: the
+  # launcher's own write end is then the only one, and nobody waits on the FIFO's open.
+  exec {lifeline_fd}<> "$lifedir/lifeline"
+  exec {life_r}< "$lifedir/lifeline"
+  rm -f "$lifedir/lifeline"
+  local r
   while read -r n h dest g b u; do
     cmd=$(node_cmd "$n" "$h" "$dest" "$g" "$b" "$u" wrap)
+    mapfile -t r < <(runner "$dest")
+    # A simple command (no function, no subshell): $! is ssh, or this host's bash running
+    # remote_node.sh, so that stop_all's signals reach it.
     if [ "$n" = coordinator ] && [ "$quiet" -eq 1 ]; then
-      on "$dest" "$cmd" < "$lifedir/lifeline" 2> >(grep -v '^\[coordinator\] t = ' >&2) &
+      "${r[@]}" "$cmd" <&"$life_r" {lifeline_fd}>&- {life_r}<&- 2> >(grep -v '^\[coordinator\] t = ' >&2) &
     else
-      on "$dest" "$cmd" < "$lifedir/lifeline" &
+      "${r[@]}" "$cmd" <&"$life_r" {lifeline_fd}>&- {life_r}<&- &
     fi
     pid[$n]=$!
   done <<< "$plan"
-  exec {lifeline_fd}> "$lifedir/lifeline"
+  exec {life_r}<&-
 }

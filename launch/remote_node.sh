@@ -12,7 +12,11 @@ set -u
 exec 3<&0                          # a background job's stdin would be /dev/null
 "$@" < /dev/null &
 proc=$!
-stop() { kill -TERM "$proc" 2>/dev/null; kill -CONT "$proc" 2>/dev/null; }
+# SIGTERM, and SIGKILL if the process has not ended 5 s later.
+stop() {
+  kill -TERM "$proc" 2>/dev/null; kill -CONT "$proc" 2>/dev/null
+  { sleep 5; kill -KILL "$proc" 2>/dev/null; } &
+}
 trap stop TERM INT HUP
 { while read -r -u 3 _; do :; done; kill -TERM $$ 2>/dev/null; } &
 lifeline=$!
@@ -22,5 +26,6 @@ for ((i = 0; i < 100000; i++)); do  # bounded: each pass ends with the process o
   wait "$proc"; rc=$?
   kill -0 "$proc" 2>/dev/null || break
 done
+wait "$proc" 2>/dev/null && rc=0 || { r=$?; [ $r -ne 127 ] && rc=$r; }  # a trap cut the wait short
 kill "$lifeline" 2>/dev/null
 exit "$rc"

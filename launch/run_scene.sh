@@ -52,7 +52,7 @@ while [ $# -gt 0 ]; do
     --resume) resume=1 ;;
     --hosts) hosts="$2"; shift ;;
     --print-commands) print_cmds=1 ;;
-    -h|--help) sed -n '2,31p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
     -*) echo "run_scene: unknown option $1" >&2; exit 2 ;;
     *) scene="$1" ;;
   esac
@@ -103,6 +103,8 @@ fi
 if [ -n "$hosts" ]; then
   [ "$url" = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608" ] && [ -z "$spin" ] || {
     echo "run_scene: --hosts gives every node its URL (the hosts file's [bus]): drop --url/--spin-us" >&2; exit 2; }
+  [ $inprocess -eq 0 ] && [ -z "$record" ] || {
+    echo "run_scene: --hosts runs processes on their hosts: not with --inprocess or --record" >&2; exit 2; }
   [ -f "$hosts" ] || { echo "run_scene: --hosts $hosts: no such file" >&2; exit 2; }
   plan=$("$(bin gleb_hosts)" "$hosts" --nodes "$nodes" --gleb "$here" --build "$build") || exit 2
   netns=0
@@ -122,6 +124,7 @@ declare -A pid
 # the coordinator stop within ~0.1 s, the logger closing its file marked incomplete), then
 # SIGKILL to whatever is left after 1 s.
 stop_all() {
+  [ -n "$hosts" ] && hosts_stop  # the lifeline ends: every host stops its processes
   for n in "${!pid[@]}"; do kill -TERM "${pid[$n]}" 2>/dev/null; kill -CONT "${pid[$n]}" 2>/dev/null; done
   for _ in $(seq 1 20); do
     alive=0

@@ -44,6 +44,10 @@ std::string Host(int i) { return Prefix() + "-h" + std::to_string(i); }
 class HostsEnv : public ::testing::Environment {
  public:
   void SetUp() override {
+    // Hosts left by a test binary that was killed (ctest's timeout skips TearDown).
+    Shell(
+        "for n in $(ip netns list 2>/dev/null | grep -o '^glebmh[0-9]*-[a-z0-9]*'); do "
+        "p=${n#glebmh}; p=${p%%-*}; kill -0 $p 2>/dev/null || ip netns del $n; done");
     Prefix() = "glebmh" + std::to_string(getpid());
     const auto r = Shell("bash " + kNet + " up " + Prefix() + " 3");
     if (r.rc != 0) {
@@ -105,8 +109,8 @@ double PerWindow(const std::string& out) {
 /// Processes of ours still running anywhere (every test host shares this PID namespace).
 std::string Leftovers() {
   return Shell(
-             "pgrep -af '^[^ ]*/(coordinator|dem_node|fem_node|logger_node) --scene v.toml' "
-             "| grep '" +
+             "pgrep -af '^[^ ]*/(coordinator|dem_node|fem_node|logger_node) --scene v.toml|"
+             "remote_node.sh [^ ]* --scene v.toml' | grep '" +
              kBuild + "' || true")
       .out;
 }

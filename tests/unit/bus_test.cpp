@@ -196,6 +196,16 @@ TEST(Bus, RefusesUrlsThatLeaveTheMachine) {
   const std::string no_if = what("udpm://239.255.76.67:7667?ttl=1&iface=gleb_none0");
   EXPECT_NE(no_if.find("route"), std::string::npos) << no_if;
   EXPECT_EQ(what("udpm://239.255.76.67:7667?ttl=0&spin_us=5"), "accepted");
+  // LCM splits options on ',' and '&' and takes the last value: every key once, known keys
+  // only, or a second ttl would pass the check and reach LCM.
+  EXPECT_NE(what("udpm://239.255.76.67:7667?ttl=0&ttl=5").find("'ttl' given twice"),
+            std::string::npos);
+  EXPECT_NE(
+      what("udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608,ttl=9").find("'ttl' given twice"),
+      std::string::npos);
+  EXPECT_NE(what("udpm://239.255.76.67:7667?ttl=0&mc_ttl=3").find("option 'mc_ttl' is not allowed"),
+            std::string::npos);
+  EXPECT_EQ(what("udpm://239.255.76.67:7667?ttl=0,recv_buf_size=8388608"), "accepted");
 }
 
 TEST(Bus, ChannelNamesAreNamespacedByRun) {
