@@ -32,6 +32,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import study_report  # noqa: E402 - the paper study's chains grid and helpers
 
 TOLERANCE = 1e-2  # steady: a granular layer's response rattles by ~1e-3 of its amplitude
+PEAK_CONTRAST = 1.1  # a resonance peak stands out of both ends of the sweep by this factor
 
 
 def _sweep_tool():
@@ -94,7 +95,13 @@ def analyse(run, path, out, src):
     res["down"] = [[r["frequency"], r["amplitude"], r["phase_lag"], r["steady"]] for r in down]
     res["unsteady"] = sum(not r["steady"] for r in up + down)
     for key, part in (("up", up), ("down", down)):
-        fp, ap = _peak([r["frequency"] for r in part], [r["amplitude"] for r in part])
+        amps = [r["amplitude"] for r in part]
+        fp, ap = _peak([r["frequency"] for r in part], amps)
+        # A resonance only where the largest dwell is inside the range and stands out of both
+        # ends by PEAK_CONTRAST; else the curve is flat or monotone here (no peak in range).
+        k = int(np.argmax(amps))
+        res[f"resonant_{key}"] = bool(0 < k < len(amps) - 1 and
+                                      amps[k] >= PEAK_CONTRAST * max(amps[0], amps[-1]))
         res[f"peak_{key}"], res[f"peak_{key}_amp"] = fp, ap
         res[f"peak_{key}_per_drive"] = ap / run.amplitude
     import h5py
@@ -116,7 +123,29 @@ def analyse(run, path, out, src):
 
 def figures(res, out, runs_dir, runs):
     pngs = {}
-    done = [r for r in res if r.get("up")]
+    wide = [r for r in res if r.get("up") and r.get("level") == "wide"]
+    if wide:
+        fig, axes = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+        for r in sorted(wide, key=lambda r: r["disks"]):
+            for key, ls in (("up", "-"), ("down", "--")):
+                d = np.asarray([x[:3] for x in r[key]], float)
+                line, = axes[0].plot(d[:, 0] / r["f_free"], d[:, 1] / r["amplitude"], ls,
+                                     marker="o", ms=3, label=f"{r['disks']} disks {key}")
+                axes[1].plot(d[:, 0] / r["f_free"], d[:, 2], ls, marker="o", ms=3,
+                             color=line.get_color())
+        for ax in axes:
+            ax.axvline(1.0, color="k", lw=0.8)
+            ax.set_xscale("log")
+        axes[0].set_yscale("log")
+        axes[0].set_ylabel("mean displacement / drive (m per m/s^2)")
+        axes[1].set_ylabel("phase lag (rad)")
+        axes[1].set_xlabel("f / f_free (f_free: the layer's free vibration after landing)")
+        axes[0].legend(fontsize=7)
+        fig.suptitle(f"Wide sweeps at the small drive ({wide[0]['amplitude']:g} m/s^2)",
+                     fontsize=10)
+        fig.tight_layout()
+        pngs["wide"] = study_report._save(fig, os.path.join(out, "forced_wide.png"))
+    done = [r for r in res if r.get("up") and r.get("level") != "wide"]
     layers = sorted({r["disks"] for r in done})
     if layers:
         fig, axes = plt.subplots(2, len(layers), figsize=(5 * len(layers), 7), squeeze=False)
@@ -198,7 +227,8 @@ def write(runs, out, args, wall, interrupted):
           "figures": pngs}
     with open(os.path.join(out, "report.json"), "w") as f:
         json.dump(js, f, indent=1, default=float)
-    done = [r for r in res if r.get("up")]
+    done = [r for r in res if r.get("up") and r.get("level") != "wide"]
+    wide = [r for r in res if r.get("up") and r.get("level") == "wide"]
     L = [f"# gleb study `forced`{' (--quick)' if args.quick else ''}: stepped-sine sweeps of "
          "support motion", "",
          f"{len(runs)} runs, {sum(r.status in ('done', 'skipped') for r in runs)} complete; "
@@ -214,31 +244,56 @@ def write(runs, out, args, wall, interrupted):
               "| peak down (Hz) | peak up / f_free | up - down (Hz) | peak / drive (m per m/s^2) "
               "| not steady | disk-beam contacts min / max | disk lift-off events |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        def pk(r, key):
+            return _f(r[f"peak_{key}"]) if r[f"resonant_{key}"] else \
+                f"none in range (largest at {_f(r[f'peak_{key}'])})"
+
         for r in sorted(done, key=lambda r: (r["disks"], r["amplitude"])):
+            both = r["resonant_up"] and r["resonant_down"]
             L.append(f"| {r['disks']} | {_f(r.get('mu'), '{:.2f}')} | {r['amplitude']:g} | "
                      f"{_f(r['f_free'])} | {_f(r.get('f_mass_loaded'))} | {_f(r.get('f_ecb'))} "
-                     f"| {_f(r['peak_up'])} | {_f(r['peak_down'])} | "
-                     f"{_f(r['peak_up'] / r['f_free'], '{:.4f}')} | "
-                     f"{_f(r['peak_up'] - r['peak_down'], '{:+.3f}')} | "
+                     f"| {pk(r, 'up')} | {pk(r, 'down')} | "
+                     f"{_f(r['peak_up'] / r['f_free'] if r['resonant_up'] else None, '{:.4f}')} | "
+                     f"{_f(r['peak_up'] - r['peak_down'] if both else None, '{:+.3f}')} | "
                      f"{_f(r['peak_up_per_drive'], '{:.3g}')} | {r['unsteady']} of "
                      f"{len(r['up']) + len(r['down'])} | {r['contacts_min']} / "
                      f"{r['contacts_max']} | {r['liftoffs_after_landing']} |")
-        L += ["", "### What it says", ""]
+        L += ["", "### What it says (computed from the table)", ""]
         for n in sorted({r["disks"] for r in done}):
             rs = sorted((r for r in done if r["disks"] == n), key=lambda r: r["amplitude"])
-            if len(rs) < 2:
-                continue
-            lo, hi = rs[0], rs[-1]
-            shift = (hi["peak_up"] - lo["peak_up"]) / lo["peak_up"]
-            kind = "softening" if shift < -2e-3 else "stiffening" if shift > 2e-3 else \
-                "no shift (within 0.2 %)"
-            L.append(f"- {n} disks: from {lo['amplitude']:g} to {hi['amplitude']:g} m/s^2 the "
-                     f"up sweep's peak moves {100 * shift:+.2f} % ({kind}); the small drive's "
-                     f"peak is {100 * (lo['peak_up'] / lo['f_free'] - 1):+.2f} % from f_free; "
-                     f"the large drive's layer {'leaves' if hi['contacts_min'] < hi['contacts_max'] else 'keeps'} "
-                     f"contact with the beam in part of the cycle (contacts {hi['contacts_min']} "
-                     f"to {hi['contacts_max']}); hysteresis up - down "
-                     f"{hi['peak_up'] - hi['peak_down']:+.3f} Hz at the large drive.")
+            parts = []
+            for r in rs:
+                a = f"{r['amplitude']:g} m/s^2"
+                if r["resonant_up"]:
+                    parts.append(f"at {a} the up sweep peaks at {r['peak_up']:.3f} Hz = "
+                                 f"{r['peak_up'] / r['f_free']:.3f} f_free"
+                                 + (f" (down: {r['peak_down']:.3f} Hz)" if r["resonant_down"]
+                                    else ""))
+                else:
+                    ph = np.mean([x[2] for x in r["up"]])
+                    parts.append(f"at {a} no resonance within {r['up'][0][0] / r['f_free']:.2f}"
+                                 f"-{r['up'][-1][0] / r['f_free']:.2f} f_free (response "
+                                 f"{min(x[1] for x in r['up']) / r['amplitude']:.3g}-"
+                                 f"{max(x[1] for x in r['up']) / r['amplitude']:.3g} m per "
+                                 f"m/s^2, mean phase lag {ph:.2f} rad)")
+                lost = r["contacts_min"] < 0.5 * r["contacts_max"]
+                parts[-1] += (f", the layer {'leaves the beam in part of the cycle' if lost else 'stays on the beam'}"
+                              f" (disk-beam contacts {r['contacts_min']}-{r['contacts_max']})")
+            L.append(f"- {n} disks: " + "; ".join(parts) + ".")
+    if wide:
+        L += ["", f"## Wide sweeps at the small drive ({wide[0]['amplitude']:g} m/s^2)", "",
+              "| layer | f_free (Hz) | swept (f / f_free) | peak up (Hz) | peak up / f_free | "
+              "peak down (Hz) | peak / drive (m per m/s^2) | not steady | contacts min / max |",
+              "|---|---|---|---|---|---|---|---|---|"]
+        for r in sorted(wide, key=lambda r: r["disks"]):
+            L.append(f"| {r['disks']} | {_f(r['f_free'])} | {r['up'][0][0] / r['f_free']:.2f}"
+                     f"-{r['up'][-1][0] / r['f_free']:.2f} | "
+                     f"{_f(r['peak_up']) if r['resonant_up'] else 'none in range'} | "
+                     f"{_f(r['peak_up'] / r['f_free'], '{:.3f}') if r['resonant_up'] else '–'} | "
+                     f"{_f(r['peak_down']) if r['resonant_down'] else 'none in range'} | "
+                     f"{_f(r['peak_up_per_drive'], '{:.3g}')} | {r['unsteady']} of "
+                     f"{len(r['up']) + len(r['down'])} | {r['contacts_min']} / "
+                     f"{r['contacts_max']} |")
     L += ["", "## Figures", ""]
     for k, v in pngs.items():
         L += [f"![{k}]({v})", ""]

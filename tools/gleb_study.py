@@ -142,6 +142,9 @@ FORCED_AMPLITUDES = {"small": 0.02, "medium": 0.2, "large": 2.0}
 # the steady state is reached well within them.
 FORCED_PERIODS = {159: 24, 318: 16, 636: 12}
 FORCED_RATIOS = [round(0.85 + 0.3 * i / 9, 4) for i in range(10)]  # f / f_free, up
+# The wide sweep at the small drive: 0.8 to 6 f_free in 12 geometric steps (the settled layer
+# at small amplitudes does not resonate near f_free: where does it?).
+WIDE_RATIOS = [round(0.8 * (6.0 / 0.8) ** (i / 11), 4) for i in range(12)]
 
 
 def free_frequency(src, n):
@@ -173,7 +176,10 @@ def forced_runs(src, quick):
     layers = (159,) if quick else FORCED_LAYERS
     amps = {k: v for k, v in FORCED_AMPLITUDES.items() if not quick or k != "medium"}
     ratios = [0.9, 1.0, 1.1] if quick else FORCED_RATIOS
-    for n in layers:
+    cases = [(n, ratios, amps) for n in layers]
+    if not quick:
+        cases += [(n, WIDE_RATIOS, {"wide": FORCED_AMPLITUDES["small"]}) for n in layers]
+    for n, ratios, amps in cases:
         f_free = free_frequency(src, n)
         periods = 6 if quick else FORCED_PERIODS[n]
         up = [round(r * f_free, 3) for r in ratios]
