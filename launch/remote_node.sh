@@ -12,10 +12,15 @@ set -u
 exec 3<&0                          # a background job's stdin would be /dev/null
 "$@" < /dev/null &
 proc=$!
-# SIGTERM, and SIGKILL if the process has not ended 5 s later.
+# SIGTERM, and SIGKILL if the process has not ended 5 s later (the timer's output goes
+# nowhere, so that it holds no pipe of the launcher's open after we exit).
+killer=""
 stop() {
   kill -TERM "$proc" 2>/dev/null; kill -CONT "$proc" 2>/dev/null
-  { sleep 5; kill -KILL "$proc" 2>/dev/null; } &
+  if [ -z "$killer" ]; then
+    ( exec > /dev/null 2>&1 < /dev/null; sleep 5; kill -KILL "$proc" ) &
+    killer=$!
+  fi
 }
 trap stop TERM INT HUP
 { while read -r -u 3 _; do :; done; kill -TERM $$ 2>/dev/null; } &
@@ -28,4 +33,5 @@ for ((i = 0; i < 100000; i++)); do  # bounded: each pass ends with the process o
 done
 wait "$proc" 2>/dev/null && rc=0 || { r=$?; [ $r -ne 127 ] && rc=$r; }  # a trap cut the wait short
 kill "$lifeline" 2>/dev/null
+[ -n "$killer" ] && { pkill -P "$killer" 2>/dev/null; kill "$killer" 2>/dev/null; }
 exit "$rc"
