@@ -106,6 +106,30 @@ class Tab {
                     " ... " + std::to_string(hi));
     return v;
   }
+  /// A non-empty array of real numbers, each in [lo, hi] (open at lo where lo_open).
+  std::vector<double> Nums(const std::string& key, double lo, double hi, const char* unit,
+                           bool lo_open = false) {
+    allowed_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (!n)
+      throw SceneError(file_ + ":" + std::to_string(Line(nullptr)) + ": table [" + name_ +
+                       "] is missing key '" + key + "' (an array of numbers, " + unit + ")");
+    const toml::array* a = n->as_array();
+    if (!a || a->empty())
+      Fail(key, "must be a non-empty array of numbers (" + std::string(unit) + ")");
+    std::vector<double> out;
+    out.reserve(a->size());
+    for (const auto& e : *a) {
+      const std::optional<double> v = e.value<double>();
+      if (!v || !(e.is_floating_point() || e.is_integer()))
+        Fail(key, "[" + std::to_string(out.size()) + "] must be a number (" + unit + ")");
+      if (!std::isfinite(*v) || *v < lo || *v > hi || (lo_open && *v == lo))
+        Fail(key, "[" + std::to_string(out.size()) + "] = " + Fmt(*v) +
+                      " is out of range: allowed " + Range(lo, hi, lo_open) + " " + unit);
+      out.push_back(*v);
+    }
+    return out;
+  }
   bool Bool(const std::string& key, bool def) {
     allowed_.insert(key);
     const toml::node* n = t_.get(key);
@@ -451,13 +475,26 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
     if (r.Has("layer")) {
       Tab l(SubTable(r, "layer", path, true), "dem.layer", path);
       LayerSpec& ly = d.layer;
-      ly.packing = l.Str("packing", std::nullopt, {"hexagonal", "random"});
-      // At most 5e6 disks: their state goes out as one DEM_STATE message of 48 B per disk,
-      // and LCM carries at most 2^28 B (256 MiB) per message (240 MB at 5e6 disks).
-      ly.count = static_cast<int>(l.Int("count", std::nullopt, 1, 5000000));
+      ly.packing = l.Str("packing", std::nullopt, {"hexagonal", "random", "list"});
+      if (ly.packing == "list") {  // given disks of one material: x, y, radius per disk
+        ly.xs = l.Nums("x", 0.0, 1e3, "m");
+        ly.ys = l.Nums("y", -1e3, 1e3, "m");
+        ly.radii = l.Nums("radius", 0.0, 1e3, "m", true);
+        for (const char* k : {"y", "radius"}) {
+          const size_t n = std::string(k) == "y" ? ly.ys.size() : ly.radii.size();
+          if (n != ly.xs.size())
+            l.Fail(k, "has " + std::to_string(n) + " values and x has " +
+                          std::to_string(ly.xs.size()) + ": one of each per disk");
+        }
+        ly.count = static_cast<int>(ly.xs.size());
+      } else {
+        // At most 5e6 disks: their state goes out as one DEM_STATE message of 48 B per
+        // disk, and LCM carries at most 2^28 B (256 MiB) per message (240 MB at 5e6 disks).
+        ly.count = static_cast<int>(l.Int("count", std::nullopt, 1, 5000000));
+      }
       if (ly.packing == "hexagonal") {
         ly.radius = l.Num("radius", std::nullopt, 0.0, 1e3, "m", true);
-      } else {
+      } else if (ly.packing == "random") {
         ly.radius_min = l.Num("radius_min", std::nullopt, 0.0, 1e3, "m", true);
         ly.radius_max = l.Num("radius_max", std::nullopt, ly.radius_min, 1e3, "m");
         ly.seed = static_cast<uint64_t>(l.Int("seed", 1, 0, INT64_MAX));
@@ -472,7 +509,7 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
         d.disks =
             GenerateLayer(ly, s.domain_width(), s.has_beam ? s.beam.thickness / 2 : d.floor_y);
       } catch (const std::exception& e) {
-        l.Fail("radius", std::string("(") + e.what() + ")");
+        l.Fail(ly.packing == "list" ? "x" : "radius", std::string("(") + e.what() + ")");
       }
     }
     const toml::node* dn = r.Node("disks");

@@ -75,13 +75,14 @@ struct DiskSpec {
 
 /// A generated layer of disks between the side walls on the straight beam.
 struct LayerSpec {
-  std::string packing = "none";  ///< "none" | "hexagonal" | "random"
+  std::string packing = "none";  ///< "none" | "hexagonal" | "random" | "list"
   int count = 0;
   double radius = 0;                      ///< hexagonal: the disks' radius (m)
   double radius_min = 0, radius_max = 0;  ///< random: uniform radii in [min, max]
   uint64_t seed = 1;
   double density = 0, youngs_modulus = 0, poisson_ratio = 0, thickness = 0;
-  double gap = 0;  ///< random: clearance between lattice sites (m)
+  double gap = 0;                     ///< random: clearance between lattice sites (m)
+  std::vector<double> xs, ys, radii;  ///< list: each disk's centre and radius (m)
 };
 
 struct DemSpec {

@@ -63,12 +63,22 @@ def _midspan(f):
 
 def damped_sine(t, y):
     """(decay rate 1/s, its standard error, frequency Hz, its error) or Nones."""
+    fit = damped_sine_fit(t, y)
+    if fit is None:
+        return None, None, None, None
+    p, err = fit
+    return float(p[1]), float(err[1]), float(abs(p[2])), float(err[2])
+
+
+def damped_sine_fit(t, y):
+    """The least-squares a exp(-lam (t - t0)) cos(2 pi f (t - t0) + ph) + c: (params
+    [a, lam, f, ph, c], their standard errors), or None (no scipy, too few points, no fit)."""
     try:
         from scipy.optimize import curve_fit
     except ImportError:
-        return None, None, None, None
+        return None
     if len(t) < 16:
-        return None, None, None, None
+        return None
     t0 = t[0]
     yy = y - np.mean(y)
     spec = np.abs(np.fft.rfft(yy * np.hanning(len(yy)), 8 * len(yy)))
@@ -89,10 +99,9 @@ def damped_sine(t, y):
         if best is None or r < best[0]:
             best = (r, p, cov)
     if best is None:
-        return None, None, None, None
+        return None
     _, p, cov = best
-    err = np.sqrt(np.abs(np.diag(cov)))
-    return float(p[1]), float(err[1]), float(abs(p[2])), float(err[2])
+    return p, np.sqrt(np.abs(np.diag(cov)))
 
 
 KS_LIST = ("1e4", "1e5", "1e6", "inf")  # N/m^2; the paper does not give ks (docs/ecb.md)

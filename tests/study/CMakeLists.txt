@@ -31,3 +31,17 @@ add_test(NAME StudyForcedQuick.SweepsReportsAndSkips
                  ${CMAKE_BINARY_DIR}/tools/gleb_study ${CMAKE_CURRENT_BINARY_DIR}/forced_quick)
 set_tests_properties(StudyForcedQuick.SweepsReportsAndSkips PROPERTIES LABELS integration
                      TIMEOUT 300 ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+# The particle-size study (issue 16): its packings hold the 159-disk layer's height and mass to
+# 1 % as the DEM builds them (each scene of scenes/size/ run for one window), and its pipeline
+# (gleb_study size --quick: three short runs, their report and figures, no rerun).
+add_test(NAME SizePackings.HoldTheHeightAndMassOfThe159DiskLayer
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_size_packings.py
+                 $<TARGET_FILE:gleb_inprocess> ${CMAKE_SOURCE_DIR}/scenes
+                 ${CMAKE_CURRENT_BINARY_DIR}/size_packings)
+set_tests_properties(SizePackings.HoldTheHeightAndMassOfThe159DiskLayer PROPERTIES
+                     LABELS integration TIMEOUT 300 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+add_test(NAME StudySizeQuick.RunsReportsAndSkips
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_size_quick.py
+                 ${CMAKE_BINARY_DIR}/tools/gleb_study ${CMAKE_CURRENT_BINARY_DIR}/size_quick)
+set_tests_properties(StudySizeQuick.RunsReportsAndSkips PROPERTIES LABELS integration
+                     TIMEOUT 300 ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")

@@ -205,5 +205,47 @@ TEST(Scene, ATimoshenkoBeamWithDisksIsRefusedByName) {
   EXPECT_EQ(ParseScene(t.substr(0, dem), "x.toml").beam.theory, "timoshenko");
 }
 
+// [dem.layer] packing = "list" (issue 16: a settled packing written out by
+// scenes/size/generate.py): the disks as given, of the layer's one material; errors name the key.
+std::string ListLayer(const std::string& x, const std::string& y, const std::string& r) {
+  return "[run]\nname = \"l\"\nduration = 1e-4\n[coupling]\nscheme = \"serial\"\n"
+         "window = 2e-6\n[output]\nenabled = false\n[beam]\nlength = 0.1\n"
+         "thickness = 2.5e-4\ndepth = 2.5e-4\nelements = 10\ndensity = 8575.0\n"
+         "youngs_modulus = 103e9\npoisson_ratio = 0.34\nboundary = \"clamped-clamped\"\n"
+         "[dem]\nintegrator = \"velocity-verlet\"\ndt = 4e-7\n[dem.layer]\n"
+         "packing = \"list\"\nthickness = 2.5e-4\ndensity = 2600.0\n"
+         "youngs_modulus = 1e9\npoisson_ratio = 0.3\nx = " +
+         x + "\ny = " + y + "\nradius = " + r + "\n";
+}
+
+TEST(Scene, AListLayerPlacesTheGivenDisksOfOneMaterial) {
+  const Scene s =
+      ParseScene(ListLayer("[0.01, 0.05]", "[1.25e-3, 1.9e-3]", "[1e-3, 6e-4]"), "l.toml");
+  ASSERT_EQ(s.dem.disks.size(), 2u);
+  EXPECT_EQ(s.dem.layer.count, 2);
+  EXPECT_DOUBLE_EQ(s.dem.disks[1].x, 0.05);
+  EXPECT_DOUBLE_EQ(s.dem.disks[1].y, 1.9e-3);
+  EXPECT_DOUBLE_EQ(s.dem.disks[1].radius, 6e-4);
+  EXPECT_DOUBLE_EQ(s.dem.disks[0].density, 2600.0);
+  EXPECT_DOUBLE_EQ(s.dem.disks[0].thickness, 2.5e-4);
+}
+
+TEST(Scene, AListLayerRefusesMismatchedListsAndDisksOutsideNamingTheKey) {
+  std::string e = ErrorOf(ListLayer("[0.01, 0.05]", "[1.25e-3]", "[1e-3, 6e-4]"));
+  EXPECT_NE(e.find("dem.layer.y"), std::string::npos) << e;
+  EXPECT_NE(e.find("has 1 values and x has 2"), std::string::npos) << e;
+  e = ErrorOf(ListLayer("[0.01, 0.0995]", "[1.25e-3, 1.9e-3]", "[1e-3, 6e-4]"));
+  EXPECT_NE(e.find("dem.layer.x"), std::string::npos) << e;
+  EXPECT_NE(e.find("disk 1"), std::string::npos) << e;
+  EXPECT_NE(e.find("side wall"), std::string::npos) << e;
+  e = ErrorOf(ListLayer("[0.01, 0.05]", "[1.25e-3, 5e-4]", "[1e-3, 6e-4]"));
+  EXPECT_NE(e.find("below the support"), std::string::npos) << e;
+  e = ErrorOf(ListLayer("[0.01, 0.05]", "[1.25e-3, 1.9e-3]", "[1e-3, 0.0]"));
+  EXPECT_NE(e.find("dem.layer.radius"), std::string::npos) << e;
+  EXPECT_NE(e.find("[1] = 0"), std::string::npos) << e;
+  e = ErrorOf(ListLayer("[0.01, \"a\"]", "[1.25e-3, 1.9e-3]", "[1e-3, 6e-4]"));
+  EXPECT_NE(e.find("'dem.layer.x' [1] must be a number"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace gleb
