@@ -12,14 +12,15 @@ set -u
 exec 3<&0                          # a background job's stdin would be /dev/null
 "$@" < /dev/null &
 proc=$!
-# SIGTERM, and SIGKILL if the process has not ended 5 s later (the timer's output goes
-# nowhere, so that it holds no pipe of the launcher's open after we exit).
-killer=""
+# SIGTERM, and SIGKILL if the process has not ended 5 s later. The 5 s are a plain `sleep`
+# (its output going nowhere, so that it holds no pipe of the launcher's open), waited for
+# beside the process: no subshell, which a SIGTERM in the instant it forks could leave behind.
+sleeper="" killed=""
 stop() {
   kill -TERM "$proc" 2>/dev/null; kill -CONT "$proc" 2>/dev/null
-  if [ -z "$killer" ]; then
-    ( exec > /dev/null 2>&1 < /dev/null; sleep 5; kill -KILL "$proc" ) &
-    killer=$!
+  if [ -z "$sleeper" ] && [ -z "$killed" ]; then
+    sleep 5 < /dev/null > /dev/null 2>&1 &
+    sleeper=$!
   fi
 }
 trap stop TERM INT HUP
@@ -27,11 +28,18 @@ trap stop TERM INT HUP
 lifeline=$!
 exec 3<&-
 rc=0
-for ((i = 0; i < 100000; i++)); do  # bounded: each pass ends with the process or a signal
-  wait "$proc"; rc=$?
-  kill -0 "$proc" 2>/dev/null || break
+for ((i = 0; i < 100000; i++)); do  # bounded: each pass ends with the process, a signal or the 5 s
+  ended=""
+  if [ -n "$sleeper" ]; then wait -n -p ended "$proc" "$sleeper"; else wait -n -p ended "$proc"; fi
+  st=$?
+  if [ "${ended:-}" = "$proc" ]; then rc=$st; proc=""; break; fi
+  if [ -n "$sleeper" ] && [ "${ended:-}" = "$sleeper" ]; then  # 5 s after the SIGTERM
+    kill -KILL "$proc" 2>/dev/null
+    sleeper="" killed=1
+  fi
+  kill -0 "$proc" 2>/dev/null || break  # (a trap cut the wait short)
 done
-wait "$proc" 2>/dev/null && rc=0 || { r=$?; [ $r -ne 127 ] && rc=$r; }  # a trap cut the wait short
+if [ -n "$proc" ]; then wait "$proc" 2>/dev/null && rc=0 || { r=$?; [ $r -ne 127 ] && rc=$r; }; fi
 kill "$lifeline" 2>/dev/null
-[ -n "$killer" ] && { pkill -P "$killer" 2>/dev/null; kill "$killer" 2>/dev/null; }
+[ -n "$sleeper" ] && kill "$sleeper" 2>/dev/null
 exit "$rc"

@@ -122,11 +122,14 @@ fi
 declare -A pid
 # Every process of the run, the coordinator included. Stopping: SIGTERM to all (each node and
 # the coordinator stop within ~0.1 s, the logger closing its file marked incomplete), then
-# SIGKILL to whatever is left after 1 s.
+# SIGKILL to whatever is left after 1 s. Across hosts the local ends (ssh) get 6 s: each
+# host's remote_node.sh SIGKILLs its process 5 s after the SIGTERM and then ends, cleaning up
+# after itself (killed earlier, it would leave its 5 s timer behind on a loaded host).
 stop_all() {
-  [ -n "$hosts" ] && hosts_stop  # the lifeline ends: every host stops its processes
+  local tries=20
+  [ -n "$hosts" ] && { hosts_stop; tries=120; }  # the lifeline ends: every host stops its processes
   for n in "${!pid[@]}"; do kill -TERM "${pid[$n]}" 2>/dev/null; kill -CONT "${pid[$n]}" 2>/dev/null; done
-  for _ in $(seq 1 20); do
+  for _ in $(seq 1 $tries); do
     alive=0
     for n in "${!pid[@]}"; do kill -0 "${pid[$n]}" 2>/dev/null && alive=1; done
     [ $alive -eq 0 ] && break

@@ -115,6 +115,17 @@ std::string Leftovers() {
       .out;
 }
 
+/// Leftovers() once none is left, or after `bound` (a loaded host ends its processes later).
+std::string LeftoversAfter(std::chrono::milliseconds bound) {
+  const auto end = Clock::now() + bound;
+  std::string left = Leftovers();
+  while (!left.empty() && Clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    left = Leftovers();
+  }
+  return left;
+}
+
 TEST(MultiHost, ThreeHostsGiveBitwiseTheSingleHostRunAndNothingLeavesTheBridge) {
   NEED_HOSTS();
   const fs::path one = Dir("one"), three = Dir("three");
@@ -182,7 +193,8 @@ TEST(MultiHost, ANodeKilledOnAnotherHostIsNamedWithItsHostAndEveryHostStops) {
     EXPECT_LT(ended - killed, 2.0) << r.out;
     EXPECT_GT(ended - killed, 0.0);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    EXPECT_EQ(Leftovers(), "") << "processes left on the hosts after " << node << " was killed";
+    EXPECT_EQ(LeftoversAfter(std::chrono::milliseconds(1000)), "")
+        << "processes left on the hosts after " << node << " was killed";
     std::printf("%s killed on its host: launcher exited %.2f s later (whole run %.1f s)\n",
                 node.c_str(), ended - killed,
                 std::chrono::duration<double>(Clock::now() - t0).count());
@@ -200,8 +212,7 @@ TEST(MultiHost, CtrlCToTheLauncherStopsEveryNodeOnEveryHost) {
                        " --hosts hosts.toml v.toml & p=$!; sleep 2; kill -INT $p; wait $p; "
                        "echo launcher-exit=$?; }");
   EXPECT_NE(r.out.find("launcher-exit=130"), std::string::npos) << r.out;
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  EXPECT_EQ(Leftovers(), "") << r.out;
+  EXPECT_EQ(LeftoversAfter(std::chrono::milliseconds(1000)), "") << r.out;
   EXPECT_FALSE(fs::exists(d / "out/v.h5"));  // not complete: never renamed
 }
 
