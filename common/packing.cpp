@@ -5,7 +5,6 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
-#include <string>
 
 #include "common/scene.hpp"
 
@@ -24,21 +23,9 @@ std::vector<DiskSpec> GenerateLayer(const LayerSpec& l, double width, double bas
     d.poisson_ratio = l.poisson_ratio;
     out.push_back(d);
   };
-  if (l.packing == "list") {  // given disks (e.g. a packing settled by an earlier run)
-    for (size_t i = 0; i < l.xs.size(); ++i) {
-      const double x = l.xs[i], y = l.ys[i], r = l.radii[i];
-      if (x - r < -1e-9 * r || x + r > width + 1e-9 * r)
-        throw std::invalid_argument("disk " + std::to_string(i) + " (x = " + std::to_string(x) +
-                                    " m, radius " + std::to_string(r) +
-                                    " m) crosses a side wall (x = 0 or " + std::to_string(width) +
-                                    " m)");
-      if (y - r < base_y - 0.05 * r)
-        throw std::invalid_argument(
-            "disk " + std::to_string(i) + " (y = " + std::to_string(y) + " m, radius " +
-            std::to_string(r) + " m) reaches below the support at y = " + std::to_string(base_y) +
-            " m by more than 5 % of its radius");
-      add(x, y, r);
-    }
+  if (l.packing == "list") {  // given disks (e.g. a packing settled by an earlier run),
+    // checked by the scene reader (inside the walls, on or above the support)
+    for (size_t i = 0; i < l.xs.size(); ++i) add(l.xs[i], l.ys[i], l.radii[i]);
   } else if (l.packing == "hexagonal") {
     const double R = l.radius;
     const int n_even = static_cast<int>(std::floor(width / (2 * R) + 1e-9));

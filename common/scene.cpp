@@ -505,11 +505,23 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
       ly.poisson_ratio = l.Num("poisson_ratio", std::nullopt, -1.0, 0.5, "", true);
       ly.thickness = l.Num("thickness", DefaultThickness(s), 0.0, 1e3, "m", true);
       l.Done();
+      const double base_y = s.has_beam ? s.beam.thickness / 2 : d.floor_y;
+      for (size_t i = 0; i < ly.xs.size(); ++i) {  // a list: every disk inside, on or above
+        const double x = ly.xs[i], y = ly.ys[i], rr = ly.radii[i];
+        if (x - rr < -0.01 * rr || x + rr > s.domain_width() + 0.01 * rr)
+          l.Fail("x", "[" + std::to_string(i) + "] = " + Fmt(x) + " m with radius " + Fmt(rr) +
+                          " m: disk " + std::to_string(i) +
+                          " crosses a side wall by more than 1 % of its radius (x = 0 or " +
+                          Fmt(s.domain_width()) + " m)");
+        if (y - rr < base_y - 0.05 * rr)
+          l.Fail("y", "[" + std::to_string(i) + "] = " + Fmt(y) + " m with radius " + Fmt(rr) +
+                          " m: disk " + std::to_string(i) + " reaches below the support at y = " +
+                          Fmt(base_y) + " m by more than 5 % of its radius");
+      }
       try {  // on the beam's top fibre, or on the floor without a beam
-        d.disks =
-            GenerateLayer(ly, s.domain_width(), s.has_beam ? s.beam.thickness / 2 : d.floor_y);
+        d.disks = GenerateLayer(ly, s.domain_width(), base_y);
       } catch (const std::exception& e) {
-        l.Fail(ly.packing == "list" ? "x" : "radius", std::string("(") + e.what() + ")");
+        l.Fail("radius", std::string("(") + e.what() + ")");
       }
     }
     const toml::node* dn = r.Node("disks");

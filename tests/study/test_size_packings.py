@@ -9,7 +9,9 @@ from, computed here, not generate.py's arithmetic. Height: H = 2 sum m_i (y_i - 
 for every scene; at least three mean radii per packing (hexagonal, random), spanning x4 or
 more; at least two seeds per random radius; every random layer polydisperse (max/min radius
 >= 1.3); every disk above the beam and inside the walls; no two disks overlapping by more than
-1 % of the smaller radius (a settled packing, not a blown-up one).
+1 % of the smaller radius (a settled packing, not a blown-up one); every random layer of
+several disk layers poured, not stacked: at most 30 % of its contacts within 10 degrees of
+vertical (columns give ~100 %) and at least 2 contacts per disk (columns: 1-1.6).
 """
 import glob
 import os
@@ -89,6 +91,17 @@ for path in paths:
     check(float(ov.max()) <= 0.01, f"{name}: largest overlap {float(ov.max()):.2e} of the "
           "smaller radius (<= 1e-2)")
     kind = "hex" if name.startswith("size_hex") else "random"
+    touching = (ov > -1e-6) & np.triu(np.ones_like(ov, dtype=bool), 1)
+    rows = H / (2 * float(np.mean(r)))  # about the number of disk layers
+    if kind == "random" and rows > 1.5:
+        # a poured random layer, not columns: contacts in every direction, several per disk
+        i, j = np.nonzero(touching)
+        ang = np.degrees(np.arctan2(np.abs(y[j] - y[i]), np.abs(x[j] - x[i])))
+        vertical = float(np.mean(ang > 80)) if len(ang) else 1.0
+        Z = 2.0 * len(i) / len(r)
+        check(vertical <= 0.3, f"{name}: {100 * vertical:.0f} % of its {len(i)} contacts within "
+              "10 degrees of vertical (<= 30 %: not stacked in columns)")
+        check(Z >= 2.0, f"{name}: {Z:.2f} disk-disk contacts per disk (>= 2)")
     if kind == "random":
         check(float(r.max() / r.min()) >= 1.3, f"{name}: polydisperse, radii "
               f"{1e3 * r.min():.3g}-{1e3 * r.max():.3g} mm")

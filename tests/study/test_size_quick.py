@@ -5,8 +5,8 @@ The quick study: the one-row hexagonal (R = 1.163 mm) and the two-row (the 159-d
 layer) layers and the one-row random layer (seed 1), every time scaled by 0.1 (0.05 s of free
 vibration, then the load's ramp and hold). Checks: exit 0; three runs complete; report.md and
 report.json written; every run's packing holds the target height and mass to 1 % as the run
-has it; a finite free-vibration frequency within 15 % of the mass-loaded beam's, and the
-placed-mass frequency within 2 % of it; a bending deflection of the sign of the load within 1 %
+has it; a finite free-vibration frequency within 15 % of the mass-loaded beam's and within 5 %
+of the frequency of the disks' masses where they are; a bending deflection of the sign of the load within 1 %
 of the beam alone's, and a bonded E1 where it is below; the effective-medium estimate for
 the two-row layer (the only one with loaded disk-disk contacts); the figures exist and are not
 blank; a second invocation reruns nothing.
@@ -64,8 +64,9 @@ for r in rep["runs"]:
         check(e1 is not None and e1 > 0, f"{n}: a bonded E1 for a deflection below the beam "
               f"alone's ({e1})")
     fp = r.get("f_placed_mass")
-    check(fp is not None and abs(fp / fml - 1) < 0.02, f"{n}: the frequency of the disks' "
-          f"masses where they are ({fp}) near the mass-loaded beam's")
+    check(fp is not None and f is not None and abs(f / fp - 1) < 0.05,
+          f"{n}: the measured frequency {f} Hz within 5 % of the disks' masses where they are "
+          f"({fp} Hz; a 0.05 s fit)")
 two = next(r for r in rep["runs"] if r["name"] == "size_hex_625")
 check(two.get("E1_em") is not None and two["E1_em"] > 0 and two["coordination"] > 1,
       f"two-row layer: an effective-medium E1 ({two.get('E1_em')}) and Z = "
@@ -75,7 +76,8 @@ for name in rep["figures"].values():
     img = mpimg.imread(os.path.join(out, name))
     check(float(np.std(img)) > 0.01, f"{name} is not blank")
 rc, log = run("size", "--quick", "--jobs", "2", "--out", out)
-check(rc == 0 and "skipped" in json.dumps(json.load(open(os.path.join(out, "report.json")))),
-      "a second invocation runs nothing (every run skipped)")
+again = json.load(open(os.path.join(out, "report.json")))["runs"]
+check(rc == 0 and len(again) == 3 and all(r["status"] == "skipped" for r in again),
+      f"a second invocation runs nothing (statuses {[r['status'] for r in again]})")
 print(f"{len(fails)} failure(s)")
 sys.exit(1 if fails else 0)

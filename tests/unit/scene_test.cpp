@@ -238,8 +238,10 @@ TEST(Scene, AListLayerRefusesMismatchedListsAndDisksOutsideNamingTheKey) {
   EXPECT_NE(e.find("dem.layer.x"), std::string::npos) << e;
   EXPECT_NE(e.find("disk 1"), std::string::npos) << e;
   EXPECT_NE(e.find("side wall"), std::string::npos) << e;
+  EXPECT_NE(e.find("[1] = 0.0995 m with radius 0.0006 m"), std::string::npos) << e;
   e = ErrorOf(ListLayer("[0.01, 0.05]", "[1.25e-3, 5e-4]", "[1e-3, 6e-4]"));
-  EXPECT_NE(e.find("below the support"), std::string::npos) << e;
+  EXPECT_NE(e.find("dem.layer.y"), std::string::npos) << e;
+  EXPECT_NE(e.find("below the support at y = 0.000125 m"), std::string::npos) << e;
   e = ErrorOf(ListLayer("[0.01, 0.05]", "[1.25e-3, 1.9e-3]", "[1e-3, 0.0]"));
   EXPECT_NE(e.find("dem.layer.radius"), std::string::npos) << e;
   EXPECT_NE(e.find("[1] = 0"), std::string::npos) << e;
