@@ -8,8 +8,9 @@ clamped beam, scenes/size/): free vibration from the straight beam, then push-up
   relaxed state (above the sagged beam, at the end of the free vibration);
 - free vibration: the damped-sine fit of the mean beam displacement over [FREE_FROM, t_free]
   (frequency, decay rate), f/f0 beside the mass-loaded f0/sqrt(1+mu);
-- bending: the change of the midspan deflection from the relaxed state (mean over the last
-  AVERAGE s before the load starts) to the held load (mean over the last AVERAGE s); E1 of the
+- bending: the change of the midspan deflection dw from the relaxed state to the held load,
+  each level the constant of a damped sine fitted over the free vibration and over the hold
+  (with its standard error), the stiffening 1 - dw/(the beam alone's deflection), and E1 of the
   equivalent composite beam (build/tools/gleb_ecb with the run's H and mass, docs/ecb.md) for
   ks = 1e4, 1e5, 1e6 N/m^2 and infinity (bonded);
 - the 2D effective-medium estimate of the layer's modulus from the run's own contact network
@@ -41,7 +42,6 @@ import study_report  # noqa: E402 - the damped-sine fit, the chains grid
 
 HOLD = 0.01  # the packings hold the target height and mass to 1 %
 FREE_FROM = 0.02  # s: the fit starts after the layer has landed (as the paper study)
-AVERAGE = 0.15  # s: the relaxed and the held deflection are means over this much
 KS_LIST = study_report.KS_LIST
 # Targets: the 159-disk Table-1 layer (scenes/size/generate.py)
 Y_BASE = 1.25e-4
@@ -56,19 +56,20 @@ def _ecb_tool():
     return None
 
 
-def ecb(height, mass, b1, q0, dw=None, e1=None):
+def ecb(height, mass, b1, q0, dw=None, e1=None, L=0.1):
     """{ks: {E1, f_ecb, f_ratio}} from the deflection dw, or {f_ecb, f_ratio} for E1 = e1."""
     import re
 
     exe = _ecb_tool()
     if not exe:
         return None
-    L = 0.1
-    args = [exe, "--height", repr(height), "--rho1", repr(mass / (L * height * b1)),
+    args = [exe, "--length", repr(L), "--height", repr(height), "--rho1", repr(mass / (L * height * b1)),
             "--disk-thickness", repr(b1), "--q0", repr(q0)]
     if e1 is not None:
         p = subprocess.run(args + ["--e1", repr(e1), "--ks", "inf"], capture_output=True,
                            text=True, timeout=60)
+        if p.returncode != 0:
+            raise RuntimeError(f"gleb_ecb failed ({p.returncode}): {p.stderr.strip()[-300:]}")
         m = re.search(r"deflection\s*([-0-9.eE+]+) m\s+f_ECB =\s*([-0-9.eE+]+) Hz\s+"
                       r"f_ECB/f0 =\s*([-0-9.eE+]+)", p.stdout)
         b = re.search(r"bare-beam deflection ([-0-9.eE+]+) m", p.stdout)
@@ -76,6 +77,8 @@ def ecb(height, mass, b1, q0, dw=None, e1=None):
                     f_ratio=float(m.group(3)), bare=float(b.group(1))) if m and b else None
     p = subprocess.run(args + ["--deflection", repr(dw), "--ks", *KS_LIST], capture_output=True,
                        text=True, timeout=60)
+    if p.returncode not in (0, 2):  # 2: some ks had no E1 (each named in its line)
+        raise RuntimeError(f"gleb_ecb failed ({p.returncode}): {p.stderr.strip()[-300:]}")
     res = {}
     for ln in p.stdout.splitlines():
         m = re.match(r"\s*ks = (\S+)\s+E1 =\s*([-0-9.eE+]+) MPa\s+E1I1/E2I2 =\s*([-0-9.eE+]+)"
@@ -112,15 +115,16 @@ def placed_mass_frequency(f0, m_beam, L, x, m):
 
 
 def _level(t, y, a, b):
-    """The constant of a damped sine fitted to y over [a, b], else the mean over whole
-    periods of its frequency (a fit that fails), else the plain mean."""
+    """(level, its standard error) of y over [a, b]: the constant of a damped sine fitted
+    there, or (None, None) when the fit fails or its constant lies outside the signal's range
+    (the report then names no deflection)."""
     sel = (t >= a) & (t <= b)
-    if not sel.any():
-        return None
+    if sel.sum() < 16:
+        return None, None
     fit = study_report.damped_sine_fit(t[sel], y[sel])
-    if fit is not None and abs(fit[0][4] - np.mean(y[sel])) < 2 * np.ptp(y[sel]) + 1e-30:
-        return float(fit[0][4])
-    return float(np.mean(y[sel]))
+    if fit is None or not (np.min(y[sel]) <= fit[0][4] <= np.max(y[sel])):
+        return None, None
+    return float(fit[0][4]), float(fit[1][4])
 
 
 def layer_height(y, m, base):
@@ -128,12 +132,11 @@ def layer_height(y, m, base):
     return float(2 * np.sum(m * (y - base)) / np.sum(m))
 
 
-def effective_medium(g, mass, W, H, E, nu):
+def effective_medium(g, mass, W, H, E, nu, h):
     """(E1_EM Pa, Z, contacts) from a chains snapshot's disk-disk contacts (equal materials)."""
     a, b = np.asarray(g["body_a"][...]), np.asarray(g["body_b"][...])
     fn = np.asarray(g["fn"][...], float)
     r = np.asarray(g["disk_r"][...], float)
-    h = 2.5e-4
     sel = (b >= 0) & (fn > 0)
     E_star = E / (2 * (1 - nu * nu))
     G = E / (2 * (1 + nu))
@@ -141,8 +144,9 @@ def effective_medium(g, mass, W, H, E, nu):
     ks, l2, alphas = [], [], []
     for i, j, F in zip(a[sel], b[sel], fn[sel]):
         Rs = r[i] * r[j] / (r[i] + r[j])
-        # F = pi E* h xi / ln(4 R*/xi): fixed point on xi (L varies slowly)
-        xi = F / (math.pi * E_star * h) * 10.0
+        # F = pi E* h xi / ln(4 R*/xi): fixed point on xi (L varies slowly; contraction 1/L),
+        # from xi = 1e-9 R* (L ~ 22: far below any overlap the DEM allows)
+        xi = 1e-9 * Rs
         for _ in range(60):
             L = math.log(4 * Rs / xi)
             xi = F * L / (math.pi * E_star * h)
@@ -176,10 +180,16 @@ def analyse(run, path):
         H0 = layer_height(f["dem/y"][i0], m, Y_BASE)
         M = float(np.sum(m))
         W = float(beam["length"])
-        b1 = float(2.5e-4)
-        env = beam["loads"][0]["envelope"]
-        t_free = next(float(a) for a, v in env if float(a) > 0 and float(v) == 0.0)
-        q0 = max(float(v) for _, v in env)
+        b1 = float((dem.get("layer") or {})["thickness"])  # the disks' (out-of-plane) thickness
+        env = [(float(a), float(v)) for a, v in beam["loads"][0]["envelope"]]
+        q0 = max((v for _, v in env), key=abs)
+        t_free = next((a for a, v in env if a > 0 and v == 0.0), None)
+        t_hold = next((a for a, v in env if v == q0), None)
+        if t_free is None or t_hold is None or q0 == 0:
+            raise ValueError("the scene's load envelope has no unloaded start, no load or no "
+                             f"hold: {env}")
+        # the fits start after the layer has landed (a --quick run: after 4 % of t_free)
+        t_from = min(FREE_FROM, 0.04 * t_free)
         m_beam = plot_run.beam_mass(beam)
         mu = M / m_beam
         f0 = plot_run.beam_frequency_closed_form(beam)
@@ -202,11 +212,11 @@ def analyse(run, path):
                                                      m)
         disk = (dem.get("layer") or (dem.get("disks") or [{}])[0])
         e1_em, Z, nc = effective_medium(g, m, W, H0, float(disk.get("youngs_modulus", 1e9)),
-                                        float(disk.get("poisson_ratio", 0.3)))
+                                        float(disk.get("poisson_ratio", 0.3)), b1)
         out.update(E1_em=e1_em, coordination=Z, contacts=nc)
         # Free vibration
         t, w = study_report._mean_w(f)
-        fit = (t >= FREE_FROM) & (t <= t_free)
+        fit = (t >= t_from) & (t <= t_free)
         lam, dlam, fr, dfr = study_report.damped_sine(t[fit], w[fit])
         out.update(decay=lam, decay_err=dlam, f_fit=fr, f_fit_err=dfr)
         out["f_ratio"] = fr / f0 if fr else None
@@ -217,22 +227,30 @@ def analyse(run, path):
         # ring through both: a plain mean over a part of a period would be off by up to
         # 1/(pi x periods) of the ringing's amplitude, more than the layer's stiffening).
         tm, wm = study_report._midspan(f)
-        t_hold = next(float(a) for a, v in env if float(v) == q0)
-        w_relax = _level(tm, wm, FREE_FROM, t_free)
-        w_held = _level(tm, wm, t_hold + FREE_FROM, float(tm[-1]))
-        dw = w_held - w_relax if w_relax is not None and w_held is not None else None
-        out.update(w_relaxed=w_relax, w_held=w_held, dw=dw)
-    em = ecb(H0, M, b1, q0, e1=e1_em or 1e3)
+        (w_relax, e_relax), (w_held, e_held) = (_level(tm, wm, t_from, t_free),
+                                                _level(tm, wm, t_hold + t_from, float(tm[-1])))
+        ok = w_relax is not None and w_held is not None
+        dw = w_held - w_relax if ok else None
+        out.update(w_relaxed=w_relax, w_held=w_held, dw=dw,
+                   dw_err=math.hypot(e_relax, e_held) if ok else None)
+    em = ecb(H0, M, b1, q0, e1=e1_em or 1e3, L=W)
     out["dw_bare"] = em.get("bare") if em else None  # the beam's own deflection under q0
     if dw and out["dw_bare"]:
         out["stiffening_pct"] = 100 * (1 - dw / out["dw_bare"])
-    out["ecb"] = ecb(H0, M, b1, q0, dw=dw) if dw and (dw > 0) == (q0 > 0) else None
+        out["stiffening_err_pct"] = 100 * out["dw_err"] / abs(out["dw_bare"])
+    out["ecb"] = ecb(H0, M, b1, q0, dw=dw, L=W) if dw and (dw > 0) == (q0 > 0) else None
     out["em"] = em if e1_em else None
     return out
 
 
 def _f(x, fmt="{:.4g}"):
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else fmt.format(x)
+
+
+def _stiff(r):
+    if r.get("stiffening_pct") is None:
+        return "–"
+    return f"{r['stiffening_pct']:+.3f} ± {r.get('stiffening_err_pct') or 0:.3f} %"
 
 
 def _e1(r, ks="inf"):
@@ -382,11 +400,11 @@ def write(runs, out, args, wall, interrupted):
         L += ["", "## Stiffness and frequency against the disk radius", "",
               "dw: the change of the midspan deflection from the relaxed layer to the held "
               "load (each the constant of a damped sine fitted over the free vibration and "
-              "over the hold); the beam alone: its deflection under q0 without the layer; "
+              "over the hold, ± its standard error); the beam alone: its deflection under q0 without the layer; "
               "stiffening: 1 - dw / (the beam alone), the layer's whole effect on bending. "
               "E1: the equivalent composite beam's layer modulus reproducing dw "
-              "(ks in N/m^2; inf = bonded; 'none': dw is larger than the beam alone's, which no "
-              "E1 >= 1 kPa gives). E1_EM: the 2D effective-medium "
+              "(ks in N/m^2; inf = bonded; 'none': dw is closer to the beam alone's than the "
+              "deflection with E1 = 1 kPa, the least the inversion tries). E1_EM: the 2D effective-medium "
               "(uniform-strain) estimate from the run's own contacts, f_EM/f0 the bonded ECB's "
               "frequency with it. f: the damped-sine fit of the free vibration; the mass-loaded beam "
               "f0/sqrt(1+mu) spreads the layer's mass evenly, 'the disks' masses where they are' "
@@ -406,7 +424,7 @@ def write(runs, out, args, wall, interrupted):
             L.append(f"| {r['name']} | {1e3 * r['mean_radius']:.4g} | {r['mu']:.3f} | "
                      f"{_f(1e3 * r['dw'] if r.get('dw') else None, '{:.5g}')} | "
                      f"{_f(1e3 * r['dw_bare'] if r.get('dw_bare') else None, '{:.5g}')} | "
-                     f"{_f(r.get('stiffening_pct'), '{:+.2f} %')} | "
+                     f"{_stiff(r)} | "
                      + " | ".join(cells) +
                      f" | {_f(1e-6 * r['E1_em'] if r.get('E1_em') else None, '{:.3g}')} | "
                      f"{_f(r.get('f_fit'), '{:.3f}')} | {_f(r.get('f_ratio'), '{:.4f}')} | "
