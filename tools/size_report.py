@@ -40,11 +40,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import plot_run  # noqa: E402
 import study_report  # noqa: E402 - the damped-sine fit, the chains grid
 
+_f = study_report._f  # a table cell: "–" for a missing or non-finite number
+
 HOLD = 0.01  # the packings hold the target height and mass to 1 %
 FREE_FROM = 0.02  # s: the fit starts after the layer has landed (as the paper study)
 KS_LIST = study_report.KS_LIST
-# Targets: the 159-disk Table-1 layer (scenes/size/generate.py)
-Y_BASE = 1.25e-4
 
 
 def _ecb_tool():
@@ -132,7 +132,7 @@ def layer_height(y, m, base):
     return float(2 * np.sum(m * (y - base)) / np.sum(m))
 
 
-def effective_medium(g, mass, W, H, E, nu, h):
+def effective_medium(g, W, H, E, nu, h):
     """(E1_EM Pa, Z, contacts) from a chains snapshot's disk-disk contacts (equal materials)."""
     a, b = np.asarray(g["body_a"][...]), np.asarray(g["body_b"][...])
     fn = np.asarray(g["fn"][...], float)
@@ -177,7 +177,8 @@ def analyse(run, path):
         r = f["dem/radius"][...]
         td = f["dem/time"][...]
         i0 = int(np.argmin(np.abs(td)))
-        H0 = layer_height(f["dem/y"][i0], m, Y_BASE)
+        y_base = float(beam["thickness"]) / 2  # the beam's top fibre, where the layer stands
+        H0 = layer_height(f["dem/y"][i0], m, y_base)
         M = float(np.sum(m))
         W = float(beam["length"])
         b1 = float((dem.get("layer") or {})["thickness"])  # the disks' (out-of-plane) thickness
@@ -207,11 +208,11 @@ def analyse(run, path):
         tb = f["beam/time"][...]
         k = int(np.argmin(np.abs(tb - float(g.attrs["time"]))))
         wb = np.interp(np.asarray(g["disk_x"][...]), xb, f["beam/w"][k])
-        out["height_relaxed"] = layer_height(np.asarray(g["disk_y"][...]), m, Y_BASE + wb)
+        out["height_relaxed"] = layer_height(np.asarray(g["disk_y"][...]), m, y_base + wb)
         out["f_placed_mass"] = placed_mass_frequency(f0, m_beam, W, np.asarray(g["disk_x"][...]),
                                                      m)
         disk = (dem.get("layer") or (dem.get("disks") or [{}])[0])
-        e1_em, Z, nc = effective_medium(g, m, W, H0, float(disk.get("youngs_modulus", 1e9)),
+        e1_em, Z, nc = effective_medium(g, W, H0, float(disk.get("youngs_modulus", 1e9)),
                                         float(disk.get("poisson_ratio", 0.3)), b1)
         out.update(E1_em=e1_em, coordination=Z, contacts=nc)
         # Free vibration
@@ -243,10 +244,6 @@ def analyse(run, path):
     return out
 
 
-def _f(x, fmt="{:.4g}"):
-    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else fmt.format(x)
-
-
 def _stiff(r):
     if r.get("stiffening_pct") is None:
         return "–"
@@ -258,7 +255,7 @@ def _e1(r, ks="inf"):
     return e.get("E1")
 
 
-def figures(res, out, runs_dir, runs):
+def figures(res, out, runs_dir):
     pngs = {}
     ok = [r for r in res if r.get("f0")]
     if not ok:
@@ -366,7 +363,7 @@ def write(runs, out, args, wall, interrupted):
             res.append({"name": r.name, "packing": r.packing, "seed": r.seed, "disks": r.disks,
                         "status": "unreadable", "message": str(e), "sim_s": r.duration,
                         "wall_s": r.wall})
-    pngs = figures(res, out, runs_dir, runs)
+    pngs = figures(res, out, runs_dir)
     js = {"study": args.study, "quick": args.quick, "wall_s": wall, "interrupted": interrupted,
           "machine": f"{os.cpu_count()} cores", "hold": HOLD, "runs": res, "figures": pngs}
     with open(os.path.join(out, "report.json"), "w") as f:
