@@ -95,6 +95,15 @@ void Prune(const Scene& s, int64_t step, const std::string& node) {
 
 Writer::Writer(const Scene& s, int64_t step, const std::string& node)
     : path_(NodeFile(s, step, node)), node_(node) {
+  Header(s, step, node);
+}
+
+Writer::Writer(InMemory, const Scene& s, int64_t step, const std::string& node)
+    : path_("(in memory)"), node_(node) {
+  Header(s, step, node);
+}
+
+void Writer::Header(const Scene& s, int64_t step, const std::string& node) {
   Append(kMagic, sizeof kMagic);
   Scalar("format", kFormat);
   Str("scene_hash", s.hash);
@@ -166,6 +175,17 @@ Reader::Reader(const Scene& s, int64_t step, const std::string& node)
       std::memcmp(buf_.data() + body, kEnd, sizeof kEnd) != 0)
     Fail("truncated or damaged (no trailer of a whole file)");
   buf_.resize(body);
+  CheckHeader(s, step, node);
+}
+
+Reader::Reader(InMemory, const Scene& s, int64_t step, const std::string& node,
+               const std::vector<char>& bytes)
+    : path_("(in memory)"), buf_(bytes) {
+  if (buf_.size() < 8 || std::memcmp(buf_.data(), kMagic, 8) != 0) Fail("not a gleb checkpoint");
+  CheckHeader(s, step, node);
+}
+
+void Reader::CheckHeader(const Scene& s, int64_t step, const std::string& node) {
   at_ = 8;
   if (Scalar<uint32_t>("format") != kFormat) Fail("another checkpoint format");
   const std::string h = Str("scene_hash");

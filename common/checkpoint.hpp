@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace gleb {
@@ -38,9 +39,15 @@ int64_t LastComplete(const Scene& s, const std::vector<std::string>& nodes);
 /// others are still writing `step` leaves the last complete one in place).
 void Prune(const Scene& s, int64_t step, const std::string& node);
 
+/// Tag of the in-memory checkpoints: the same format in a byte buffer instead of a file (the
+/// implicit coupling's window rollback, launch/implicit.hpp).
+struct InMemory {};
+
 class Writer {
  public:
   Writer(const Scene& s, int64_t step, const std::string& node);
+  /// A checkpoint kept in memory: Release() instead of Commit().
+  Writer(InMemory, const Scene& s, int64_t step, const std::string& node);
   template <class T>
   void Put(const std::string& name, const T* p, size_t n) {
     static_assert(std::is_trivially_copyable_v<T>);
@@ -59,8 +66,11 @@ class Writer {
   /// Writes the file (temporary name, fsync, rename); throws naming the path and errno.
   /// Logs the first commit of each node of the process (its size and time) on stderr.
   void Commit();
+  /// The bytes of an in-memory checkpoint (header and arrays), for Reader(InMemory, ...).
+  std::vector<char> Release() { return std::move(buf_); }
 
  private:
+  void Header(const Scene& s, int64_t step, const std::string& node);
   void Tag(const std::string& name, size_t size, size_t n);
   void Append(const void* p, size_t bytes) {
     const size_t at = buf_.size();
@@ -75,6 +85,9 @@ class Reader {
  public:
   /// Reads and checks the header (the scene's hash, `step`, `node`); throws naming the file.
   Reader(const Scene& s, int64_t step, const std::string& node);
+  /// Reads what Writer(InMemory, ...).Release() gave, with the same header checks.
+  Reader(InMemory, const Scene& s, int64_t step, const std::string& node,
+         const std::vector<char>& bytes);
   template <class T>
   void Get(const std::string& name, T* p, size_t n) {
     static_assert(std::is_trivially_copyable_v<T>);
@@ -114,6 +127,7 @@ class Reader {
   size_t Tag(const std::string& name, size_t size);
   const char* Take(size_t bytes);
   [[noreturn]] void Fail(const std::string& why) const;
+  void CheckHeader(const Scene& s, int64_t step, const std::string& node);
   std::string path_;
   std::vector<char> buf_;
   size_t at_ = 0;

@@ -13,6 +13,11 @@ const std::vector<CouplingScheme>& CouplingSchemes() {
       {K::kSerialCompliant, "serial-compliant", true, true, 0,
        "the DEM solves the contact against the FEM step's free prediction and compliance; "
        "windows of any whole number of DEM steps (the beam interpolated in time)"},
+      {K::kImplicit, "implicit", false, false, 0,
+       "each window iterated to convergence (IQN-ILS or Aitken on the DEM's step loads, DEM "
+       "and FEM rolled back between iterations), the FEM stepping with the DEM; one process "
+       "only (build/launch/gleb_implicit)",
+       true},
   };
   return kSchemes;
 }

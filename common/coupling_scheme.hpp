@@ -7,7 +7,7 @@
 namespace gleb {
 
 struct CouplingScheme {
-  enum class Kind { kSerial, kParallel, kSerialCompliant };
+  enum class Kind { kSerial, kParallel, kSerialCompliant, kImplicit };
   Kind kind = Kind::kSerial;
   /// Its name: the scene's value, in messages and the HDF5 attribute /coupling_scheme.
   const char* name = "serial";
@@ -26,6 +26,12 @@ struct CouplingScheme {
   int load_lag = 0;
   /// One line for docs and messages.
   const char* summary = "";
+  /// Each window is iterated to convergence (DEM and FEM rolled back to the window's start
+  /// between iterations, the loads accelerated by IQN-ILS or Aitken; docs/coupling.md,
+  /// "Implicit windows"): the FEM takes the window's n DEM steps as n steps of its own with the
+  /// DEM's load of each, the DEM meets the FEM's beam at the end of each of its steps. Runs in
+  /// one process (build/launch/gleb_implicit); the bus protocol does not carry iterations.
+  bool implicit_window = false;
 
   bool operator==(const CouplingScheme& o) const { return kind == o.kind; }
 };

@@ -150,6 +150,7 @@ inline int NodeMain(const char* name, int argc, char** argv,
   if (!host.empty()) SetHostName(host);
   try {
     Scene s = LoadScene(scene_path);
+    RequireBusScheme(s);
     if (!run_id.empty()) s.run_id = CheckedRunId(run_id);
     if (!resume.empty()) s.resume_step = ResumeStep(s, resume);
     CheckMemory(s);

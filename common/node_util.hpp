@@ -13,6 +13,19 @@ namespace gleb {
 
 inline constexpr const char* kVersion = "0.1.0";
 
+/// The nodes on the bus run every coupling scheme but "implicit", whose windows are iterated
+/// in one process (launch/implicit.hpp: the protocol carries no iterations). Throws SceneError
+/// naming the program that runs it.
+inline void RequireBusScheme(const Scene& s) {
+  if (s.scheme.implicit_window)
+    throw SceneError(s.path +
+                     ": coupling.scheme = \"implicit\" runs in one process, not on the bus: "
+                     "build/launch/gleb_implicit " +
+                     s.path +
+                     " (launch/run_scene.sh starts it so; docs/coupling.md, \"Implicit "
+                     "windows\")");
+}
+
 /// The build's protocol: kVersion and the LCM fingerprints of every message type, e.g.
 /// "0.1.0+3f2a..." (16 hex digits). Nodes of builds that differ in it cannot run together: the
 /// coordinator's HEADER carries it (version) and every node's READY (protocol); a difference

@@ -356,6 +356,19 @@ Scene SceneFromTable(const toml::table& root, const std::string& text, const std
     s.max_tries = static_cast<int>(r.Int("max_tries", 8, 1, 1000));
     s.horizon = r.Int("horizon", 8, 1, 1024);  // measured: docs/protocol.md
     s.energy_guard = r.Bool("energy_guard", true);
+    if (s.scheme.implicit_window) {
+      Scene::Implicit& im = s.implicit;
+      im.acceleration = r.Str("acceleration", "iqn-ils", {"iqn-ils", "aitken", "constant"});
+      im.tolerance = r.Num("tolerance", 1e-6, 1e-14, 0.1, "", true);
+      im.max_iterations = static_cast<int>(r.Int("max_iterations", 100, 1, 10000));
+      im.relaxation = r.Num("relaxation", 0.5, 0.0, 1.0, "", true);
+      im.reuse = static_cast<int>(r.Int("reuse", 8, 0, 100));
+    } else {
+      for (const char* k : {"acceleration", "tolerance", "max_iterations", "relaxation", "reuse"})
+        if (r.Has(k))
+          r.Fail(k, "applies only to coupling.scheme = \"implicit\" (this scene's is \"" +
+                        std::string(s.scheme.name) + "\")");
+    }
     r.Done();
     double n = s.duration / s.window;
     // An absurd step count is refused with what it would cost: at 30 us per window (the

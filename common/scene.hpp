@@ -134,6 +134,18 @@ struct Scene {
   int64_t horizon = 8;
   /// dem_node stops the run when the coupled energy grows (docs/coupling.md, "Energy guard").
   bool energy_guard = true;
+  /// coupling.scheme = "implicit" (docs/coupling.md, "Implicit windows"): how each window's
+  /// iterations are accelerated ("iqn-ils", "aitken", "constant"), the relative tolerance on
+  /// the DEM's step loads, the iterations allowed per window, the first (and, for
+  /// "constant", every) relaxation factor, and how many earlier windows' iterations IQN-ILS
+  /// reuses.
+  struct Implicit {
+    std::string acceleration = "iqn-ils";
+    double tolerance = 1e-6;
+    int max_iterations = 100;
+    double relaxation = 0.5;
+    int reuse = 8;
+  } implicit;
   // output
   bool output = true;
   std::string output_file;

@@ -239,7 +239,8 @@ void DemSystem::SetInitialState() {
 double DemSystem::StableStepEstimate() const {
   // docs/dem_step.md, "The stable step". Two bounds for the stiffest explicit contact, disk–disk
   // (if more than one disk) and disk–wall, at an overlap of 1 % of the smaller radius (disk–beam
-  // contacts are solved against the beam's compliance in the compliant scheme; in the explicit
+  // contacts are solved against the beam's compliance in the compliant scheme, and iterated to
+  // the same equations in the implicit one; in the explicit
   // schemes they are checked as walls of the beam's material):
   //  1. accuracy: 1/20 of the contact period 2 pi sqrt(m*/Kn);
   //  2. stability of the integrator on the stiffest damped modes of disks packed with such
@@ -285,8 +286,9 @@ double DemSystem::StableStepEstimate() const {
   for (const int i : slot_)
     if (m_[i] < m_[il]) il = i;
   if (n_ > 1) consider(PairConstants(il, il).pc, true);
-  const bool walls = scene_.dem.wall_left || scene_.dem.wall_right || scene_.dem.has_floor ||
-                     (!scene_.scheme.compliant_contact && beam_.num_nodes() > 0);
+  const bool walls =
+      scene_.dem.wall_left || scene_.dem.wall_right || scene_.dem.has_floor ||
+      (!scene_.scheme.compliant_contact && !scene_.scheme.implicit_window && beam_.num_nodes() > 0);
   if (walls) consider({beam_k0_[il], r_[il], m_[il], beam_eog_[il]}, false);  // the beam's material
   return best;
 }
@@ -799,6 +801,10 @@ void DemSystem::PrepareMultirate(const BeamWindow& bw, int j, int n) {
 }
 
 void DemSystem::PrepareBeam(const BeamWindow* bw, int j, int n) {
+  if (bw && !bw->path.empty()) {  // the implicit scheme's iterate: the beam at t_s + j h
+    mr_on_ = false;
+    return surf_.Prepare(beam_, bw->path[j - 1]);
+  }
   mr_on_ = bw && bw->compliant && bw->multirate && n > 1 && has_compliance();
   if (mr_on_) return PrepareMultirate(*bw, j, n);
   if (!bw || j > 1) {
@@ -820,6 +826,7 @@ void DemSystem::FinishStep(double t_start, int j, int n, WindowResult* res) {
     res->reactions.Add(react_, 1.0 / n);
     res->max_overlap = std::max(res->max_overlap, mo);
     res->beam_contacts = c;
+    if (keep_step_loads_) res->step_loads.push_back(step_load_);
   }
   impulse_.Add(react_, h_);
   if (support_) {
@@ -1057,6 +1064,12 @@ double DemSystem::KineticEnergy() const {
 WindowResult DemSystem::Window(double t_start, const BeamWindow& bw) {
   WindowResult res;
   res.load = Eigen::VectorXd::Zero(2 * beam_.num_nodes());
+  if (!bw.path.empty() && static_cast<int>(bw.path.size()) != scene_.substeps)
+    throw std::invalid_argument("BeamWindow::path has " + std::to_string(bw.path.size()) +
+                                " states for a window of " + std::to_string(scene_.substeps) +
+                                " DEM steps");
+  keep_step_loads_ = !bw.path.empty();
+  if (keep_step_loads_) res.step_loads.reserve(scene_.substeps);
   Run(t_start, scene_.substeps, &bw, &res);
   res.load /= scene_.substeps;
   return res;

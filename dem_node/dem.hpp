@@ -53,6 +53,8 @@ struct WindowResult {
   Eigen::VectorXd load;  ///< window-averaged nodal load on the beam, full DOFs
   int beam_contacts = 0;
   double max_overlap = 0;  ///< largest disk–beam overlap in the window (m)
+  /// With BeamWindow::path: the nodal load of each of the window's DEM steps (full DOFs).
+  std::vector<Eigen::VectorXd> step_loads;
 };
 
 /// Beam as seen during a window: explicit schemes use the start state carried on with its
@@ -68,6 +70,13 @@ struct BeamWindow {
   /// w(tau_j) (n-j+1)/n G on top of the loads already committed. false: every substep meets
   /// free_end with the whole G (the single-rate scheme; n = 1 is the same either way).
   bool multirate = false;
+  /// The implicit scheme's iterate (docs/coupling.md, "Implicit windows"): the beam at the end
+  /// of each of the window's n DEM steps, which step j meets: an explicit contact, as the
+  /// serial scheme's; with `compliant` (and the compliance set) the state is the beam without
+  /// step j's own load, and the contact is solved against the compliance as the single-rate
+  /// compliant scheme's. `start`, `free_end` and `multirate` are then unused, and
+  /// WindowResult::step_loads returns each step's load. Empty: the schemes above.
+  std::vector<BeamKinematics> path;
 };
 
 /// The beam of scene `s` on a uniform mesh of s.beam.elements elements, as fem_node lays it out,
@@ -284,6 +293,7 @@ class DemSystem {
   /// where it is not banded: then the dense CompliantContactSolver).
   std::unique_ptr<BandedCompliantSolver> banded_;
   bool mr_on_ = false;
+  bool keep_step_loads_ = false;  ///< Window with a BeamWindow::path: res->step_loads
   /// Prepares substep j of n of a multi-rate compliant window (thread 0, phase B).
   void PrepareMultirate(const BeamWindow& bw, int j, int n);
   double dt_stable_ = 0;

@@ -16,6 +16,7 @@
 #include "common/node_util.hpp"
 #include "fem_node/beam.hpp"
 #include "fem_node/integrator.hpp"
+#include "fem_node/scene_beam.hpp"
 
 namespace gleb::fem {
 
@@ -23,69 +24,22 @@ namespace {
 
 const char* kNode = "fem_node";
 
-BeamParams Params(const BeamSpec& b) {
-  BeamParams p;
-  p.length = b.length;
-  p.thickness = b.thickness;
-  p.depth = b.depth;
-  p.density = b.density;
-  p.youngs_modulus = b.youngs_modulus;
-  p.poisson_ratio = b.poisson_ratio;
-  p.elements = b.elements;
-  p.boundary = b.boundary;
-  p.k_trans_left = b.k_trans_left;
-  p.k_rot_left = b.k_rot_left;
-  p.k_trans_right = b.k_trans_right;
-  p.k_rot_right = b.k_rot_right;
-  p.theory = b.theory;
-  p.shear_coefficient = b.shear_coefficient;
-  p.rayleigh_alpha = b.rayleigh_alpha;
-  p.rayleigh_beta = b.rayleigh_beta;
-  return p;
-}
-
-/// The scene's loads as the FEM applies them. The support drive (the supports' acceleration
-/// a(t), up) is, in the supports' frame, the uniform inertial load -rho A a(t) (docs/forced.md,
-/// "Support motion"); rho_a = the beam's mass per length.
-std::vector<Load> Loads(const std::vector<LoadSpec>& in, double rho_a) {
-  std::vector<Load> out;
-  for (const auto& l : in) {
-    Load o;
-    const bool support = l.type == "support";
-    o.kind = l.type == "uniform" || support ? Load::Kind::kUniform : Load::Kind::kPoint;
-    o.x = l.x;
-    o.offset = support ? -rho_a * l.offset : l.offset;
-    o.envelope = l.envelope;
-    if (support)
-      for (auto& [t, v] : o.envelope) v *= -rho_a;
-    o.frequency = l.frequency;
-    o.phase = l.phase;
-    o.sweep_frequencies = l.sweep_frequencies;
-    o.sweep_start = l.sweep_start;
-    out.push_back(o);
-  }
-  return out;
-}
-
 /// fem_node on the node skeleton (common/node_loop.hpp; channels in node.hpp): CONTACT_LOAD in,
 /// one FEM step per granted step, BEAM_MODEL and BEAM_STATE out.
 class FemNode : public NodeLoop {
  public:
   FemNode(Bus* bus, const Scene& s)
       : NodeLoop(bus, s, {kNode, {kContactLoad}, true}),
-        model_(Params(s.beam)),
-        loads_(Loads(s.beam.loads, model_.mass_per_length())) {
+        beam_(s),
+        model_(beam_.model),
+        loads_(beam_.loads) {
     IntegratorOptions opt;
     opt.rho_infinity = s.beam.rho_infinity;
     opt.modes = s.beam.modes;
     integ_ = MakeIntegrator(s.beam.implementation, opt);
-    gravity_ = s.beam.gravity ? model_.UniformLoad(-model_.mass_per_length() * s.gravity)
-                              : Eigen::VectorXd::Zero(model_.num_full_dof());
+    gravity_ = beam_.gravity;
     gravity_free_ = model_.ToFree(gravity_);
-    u0_ = Eigen::VectorXd::Zero(model_.num_full_dof());
-    if (s.beam.initial_state == "static")
-      u0_ = model_.StaticSolve(
-          gravity_ + model_.LoadVector(Loads(s.beam.initial_loads, model_.mass_per_length()), 0.0));
+    u0_ = beam_.u0;
     MakeModel();
     if (s.resume_step > 0)
       Restore();
@@ -333,8 +287,9 @@ class FemNode : public NodeLoop {
     Reply(kBeamState, *last_state_);
   }
 
-  BeamModel model_;
-  std::vector<Load> loads_;
+  SceneBeam beam_;
+  const BeamModel& model_;
+  const std::vector<Load>& loads_;
   std::unique_ptr<TimeIntegrator> integ_;
   Eigen::VectorXd gravity_, gravity_free_, u0_, initial_load_;
   double load_work_ = 0;          ///< J, work of the scene's beam loads since t = 0

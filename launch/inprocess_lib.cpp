@@ -1,6 +1,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "common/node_util.hpp"
 #include "coordinator/coordinator.hpp"
 #include "dem_node/node.hpp"
 #include "fem_node/node.hpp"
@@ -10,6 +11,7 @@
 namespace gleb {
 
 int RunInProcess(Bus* bus, const Scene& s, bool progress) {
+  RequireBusScheme(s);
   int rc_fem = 0, rc_dem = 0, rc_log = 0;
   std::thread fem, dem, log;  // only the nodes the scene needs (no fem_node without [beam])
   if (s.needs_fem()) fem = std::thread([&] { rc_fem = fem::RunFemNode(bus, s); });

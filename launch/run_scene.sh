@@ -3,7 +3,8 @@
 # (`coordinator --check` lists them): fem_node unless it has no [beam] (a DEM-only scene),
 # dem_node if it has [dem], logger_node unless output.enabled = false. By default inside a
 # private network namespace (udpm with ttl=0 on its loopback only). Returns non-zero if any
-# node fails, naming it.
+# node fails, naming it. A scene of coupling.scheme = "implicit" runs in one process instead
+# (build/launch/gleb_implicit, docs/coupling.md "Implicit windows"; no --resume, no --hosts).
 #
 #   launch/run_scene.sh [options] SCENE.toml
 #     --inprocess       all nodes as threads on one memq:// bus (gleb_inprocess)
@@ -71,7 +72,19 @@ bin() { for d in "$build/$1" "$build/launch" "$build/tools"; do [ -x "$d/$1" ] &
 
 # Validate the whole scene before any node starts (and find the checkpoint to resume at).
 rs=(); [ $resume -eq 1 ] && rs=(--resume last)
-check=$("$(bin coordinator)" --scene "$scene" --check "${rs[@]}") || exit 2
+checkerr=$(mktemp /tmp/gleb_check.XXXXXX)
+check=$("$(bin coordinator)" --scene "$scene" --check "${rs[@]}" 2>"$checkerr"); crc=$?
+if [ $crc -ne 0 ]; then
+  # coupling.scheme = "implicit" runs in one process (launch/implicit.hpp), not on the bus.
+  if grep -q 'runs in one process, not on the bus' "$checkerr" && [ $resume -eq 0 ] && [ -z "$hosts" ] &&
+     [ -x "$(bin gleb_implicit)" ]; then
+    rm -f "$checkerr"
+    q=(); [ $quiet -eq 1 ] && q=(--quiet); [ $overwrite -eq 1 ] && q+=(--overwrite)
+    exec "$(bin gleb_implicit)" "${q[@]}" "$scene"
+  fi
+  cat "$checkerr" >&2; rm -f "$checkerr"; exit 2
+fi
+cat "$checkerr" >&2; rm -f "$checkerr"  # its warnings, if any
 if [ $resume -eq 1 ]; then
   at=$(echo "$check" | sed -n 's/^resume: \([0-9]*\).*/\1/p')
   rs=(--resume "$at")

@@ -35,8 +35,9 @@ gleb_target_defaults(gleb_tradeoff)
 target_link_libraries(gleb_tradeoff PRIVATE gleb_tradeoff_core gleb_damped_sine gleb_spectrum
                       gleb_common CLI11::CLI11)
 target_compile_definitions(gleb_tradeoff PRIVATE GLEB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-                           GLEB_INPROCESS_EXE="$<TARGET_FILE:gleb_inprocess>")
-add_dependencies(gleb_tradeoff gleb_inprocess)
+                           GLEB_INPROCESS_EXE="$<TARGET_FILE:gleb_inprocess>"
+                           GLEB_IMPLICIT_EXE="$<TARGET_FILE:gleb_implicit>")
+add_dependencies(gleb_tradeoff gleb_inprocess gleb_implicit)
 # gleb_export: a run as a ParaView time series, written by Debian's VTK (libvtk9-dev).
 add_executable(gleb_export export.cpp)
 gleb_target_defaults(gleb_export)

@@ -166,7 +166,8 @@ int main(int argc, char** argv) {
       "integrators and beam models (runs are sequential, each one timed alone)"};
   std::string scene_path, axes_text = "window,scheme,dt,integrator,beam,elements";
   std::string window_l, scheme_l, dt_l, integ_l, beam_l, elem_l;
-  std::string out_dir, runner = GLEB_INPROCESS_EXE, python = "/usr/bin/python3";
+  std::string out_dir, runner = GLEB_INPROCESS_EXE, implicit_runner = GLEB_IMPLICIT_EXE,
+                       python = "/usr/bin/python3";
   std::string plot_script = GLEB_SOURCE_DIR "/tools/tradeoff_plot.py";
   std::vector<std::string> sets;
   std::vector<int> skip;
@@ -192,6 +193,8 @@ int main(int argc, char** argv) {
   app.add_option("--tolerance", tolerance, "error bound for the recommendation, % (default 0.1)");
   app.add_option("--out", out_dir, "output directory (default out/tradeoff/<scene name>)");
   app.add_option("--runner", runner, "the gleb_inprocess executable");
+  app.add_option("--implicit-runner", implicit_runner,
+                 "the gleb_implicit executable (coupling.scheme = \"implicit\" runs)");
   app.add_option("--timeout", timeout_s, "per-run wall-clock limit, s (default 1800)");
   app.add_option("--python", python, "python for the plot (default /usr/bin/python3)");
   app.add_flag("--no-plot", no_plot, "no PNG");
@@ -272,8 +275,10 @@ int main(int argc, char** argv) {
     for (const auto& o : gleb::tradeoff::Overrides(base, r.v.s)) ov.push_back(o);
     ov.push_back("output.interval=" + Fmt(per));
     ov.push_back("output.file=\"" + h5 + "\"");
+    std::string run_with = runner;
     try {
-      gleb::LoadScene(scene_path, ov);  // validated as the runner will
+      // Validated as the runner will; coupling.scheme = "implicit" runs in one process.
+      if (gleb::LoadScene(scene_path, ov).scheme.implicit_window) run_with = implicit_runner;
     } catch (const gleb::SceneError& e) {
       r.status = "refused";
       r.reason = e.what();  // without the list of overrides: the row shows the settings
@@ -288,7 +293,7 @@ int main(int argc, char** argv) {
       rows.push_back(r);
       continue;
     }
-    std::vector<std::string> args = {runner, scene_path, "--quiet", "--overwrite"};
+    std::vector<std::string> args = {run_with, scene_path, "--quiet", "--overwrite"};
     for (const auto& o : ov) args.push_back("--set=" + o);
     const std::string err = out_dir + "/run_" + std::to_string(i) + ".err";
     const std::string log = out_dir + "/run_" + std::to_string(i) + ".out";

@@ -220,6 +220,8 @@ std::string StopReason(const std::string& err, std::string* message) {
     if (t.find("exceeds the critical step") != std::string::npos) return "critical-step check";
     if (t.find("overlap") != std::string::npos) return "overlap check";
     if (t.find("non-finite") != std::string::npos) return "non-finite state";
+    if (t.find("implicit coupling did not converge") != std::string::npos)
+      return "implicit iterations";
     if (t.find("did not converge") != std::string::npos) return "contact solve";
     if (t.find("timed out") != std::string::npos || t.find("did not report") != std::string::npos)
       return "timeout";

@@ -188,10 +188,36 @@ TEST(Scene, TheCouplingSchemeIsParsedOnceIntoWhatEachSideNeeds) {
 
 TEST(Scene, AnUnknownCouplingSchemeListsTheSchemes) {
   const std::string e =
-      ErrorOf(Replace(kBase, "scheme = \"serial-compliant\"", "scheme = \"implicit\""));
+      ErrorOf(Replace(kBase, "scheme = \"serial-compliant\"", "scheme = \"monolithic\""));
   EXPECT_NE(e.find("coupling.scheme"), std::string::npos) << e;
-  EXPECT_NE(e.find("\"implicit\" is not valid"), std::string::npos) << e;
-  EXPECT_NE(e.find("\"serial\", \"parallel\", \"serial-compliant\""), std::string::npos) << e;
+  EXPECT_NE(e.find("\"monolithic\" is not valid"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"serial\", \"parallel\", \"serial-compliant\", \"implicit\""),
+            std::string::npos)
+      << e;
+}
+
+TEST(Scene, TheImplicitSchemesKeysAreReadAndRefusedElsewhere) {
+  const std::string imp = Replace(kBase, "scheme = \"serial-compliant\"",
+                                  "scheme = \"implicit\"\nacceleration = \"aitken\"\n"
+                                  "tolerance = 1e-5\nmax_iterations = 7\nreuse = 2");
+  const Scene s = ParseScene(imp, "imp.toml");
+  EXPECT_TRUE(s.scheme.implicit_window);
+  EXPECT_EQ(s.implicit.acceleration, "aitken");
+  EXPECT_EQ(s.implicit.tolerance, 1e-5);
+  EXPECT_EQ(s.implicit.max_iterations, 7);
+  EXPECT_EQ(s.implicit.reuse, 2);
+  EXPECT_EQ(s.implicit.relaxation, 0.5);
+  std::string e = ErrorOf(Replace(imp, "acceleration = \"aitken\"", "acceleration = \"broyden\""));
+  EXPECT_NE(e.find("coupling.acceleration"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"iqn-ils\", \"aitken\", \"constant\""), std::string::npos) << e;
+  e = ErrorOf(Replace(kBase, "scheme = \"serial-compliant\"",
+                      "scheme = \"serial-compliant\"\ntolerance = 1e-5"));
+  EXPECT_NE(e.find("key 'coupling.tolerance' applies only to coupling.scheme = \"implicit\" "
+                   "(this scene's is \"serial-compliant\")"),
+            std::string::npos)
+      << e;
+  e = ErrorOf(Replace(imp, "tolerance = 1e-5", "tolerance = 0.5"));
+  EXPECT_NE(e.find("coupling.tolerance"), std::string::npos) << e;
 }
 
 TEST(Scene, ATimoshenkoBeamWithDisksIsRefusedByName) {
