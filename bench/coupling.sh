@@ -15,10 +15,15 @@
 #     --rounds N     rounds (default 3)
 #     --duration S   simulated seconds (default 0.02)
 #     --buses LIST   "udpm inproc" (default) or one of them
+#     --targets      instead: issue 13's targets, this build (--after) only, side by side
+#                    (layer_159 0.1 s and layer_2385 20 ms at 2 DEM threads over udpm and in one
+#                    process against the DEM alone; validation_balanced 1 s over udpm and with
+#                    coupling.scheme = "implicit" in one process, wall and deviation from the
+#                    point-mass solution; the 5 s paper run projected), median of --rounds
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 before=/work/main/build; after="$here/build"; spins="- 0 5 20 50 200"; rounds=3; duration=0.02
-buses="udpm inproc"
+buses="udpm inproc"; targets=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --before) before="$2"; shift ;;
@@ -27,6 +32,7 @@ while [ $# -gt 0 ]; do
     --rounds) rounds="$2"; shift ;;
     --duration) duration="$2"; shift ;;
     --buses) buses="$2"; shift ;;
+    --targets) targets=1 ;;
     -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "coupling.sh: unknown option $1" >&2; exit 2 ;;
   esac
@@ -59,6 +65,66 @@ median() { tr ' ' '\n' | grep -v '^$' | sort -g | awk '{ a[NR] = $1 } END {
 range() { tr ' ' '\n' | grep -v '^$' | sort -g | awk 'NR == 1 { lo = $1 } { hi = $1 } END {
   if (NR) printf "%s-%s", lo, hi; else print "-" }'; }
 
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.2f", a / b; else print "-" }'; }
+if [ $targets -eq 1 ]; then
+  b="$after"
+  # A shipped scene shortened to $2 s (0: as shipped), its output in $tmp; extra lines under
+  # [dem] from $3.
+  scene() {
+    local f="$tmp/$1.toml"
+    sed -e "s#out/$1.h5#$tmp/$1.h5#" "$here/scenes/$1.toml" > "$f"
+    [ "$2" != 0 ] && sed -i "s#^duration = .*#duration = $2#" "$f"
+    [ -n "${3:-}" ] && sed -i "s#^\[dem\]\$#[dem]\n$3#" "$f"
+    echo "$f"
+  }
+  wall_of() { sed -n 's/.*done: [0-9]* steps in \([0-9.]*\) s wall.*/\1/p' | tail -1; }
+  dem_us() {  # $1 disks, $2 threads, $3 DEM steps per window -> median us per window
+    "$b/bench/dem_bench" --disks "$1" --threads "$2" --rolling 1 2>/dev/null |
+      awk -v n="$1" -v s="$3" '$1 == n { r = $(NF - 4); if (r > 0) printf "%.1f", n * s / r }'
+  }
+  l159=$(scene layer_159 0.1); l2385=$(scene layer_2385 0 "threads = 2"); vb=$(scene validation_balanced 0)
+  declare -A m
+  for r in $(seq 1 "$rounds"); do
+    m[l159u]+=" $("$here/launch/run_scene.sh" --quiet --overwrite --build "$b" "$l159" 2>&1 | wall_of)"
+    m[l159i]+=" $("$b/launch/gleb_inprocess" --quiet --overwrite "$l159" 2>&1 | wall_of)"
+    m[l2385u]+=" $("$here/launch/run_scene.sh" --quiet --overwrite --build "$b" "$l2385" 2>&1 | wall_of)"
+    m[l2385i]+=" $("$b/launch/gleb_inprocess" --quiet --overwrite "$l2385" 2>&1 | wall_of)"
+    m[vbu]+=" $("$here/launch/run_scene.sh" --quiet --overwrite --build "$b" "$vb" 2>&1 | wall_of)"
+    m[vbdev]=$("$b/bench/fem_bench" --compare "$tmp/validation_balanced.h5" | sed -n 's/.*solution \([0-9.e+-]*\) %.*/\1/p')
+    t0=$(date +%s.%N)
+    "$b/launch/gleb_implicit" --quiet --overwrite "$vb" --set coupling.scheme=implicit \
+      --set "output.file=\"$tmp/vb_implicit.h5\"" > /dev/null 2>&1
+    m[vbi]+=" $(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.3f", b - a }')"
+    m[vbidev]=$("$b/bench/fem_bench" --compare "$tmp/vb_implicit.h5" | sed -n 's/.*solution \([0-9.e+-]*\) %.*/\1/p')
+    m[d159]+=" $(dem_us 159 1 5)"
+    m[d2385]+=" $(dem_us 2385 2 5)"
+    echo "round $r of $rounds done" >&2
+  done
+  med() { echo "${m[$1]}" | median; }
+  # Wall per simulated second: the stepping's wall over the simulated time; the DEM alone: its
+  # us per window over the window.
+  ps() { awk -v w="$1" -v d="$2" 'BEGIN { if (w + 0 > 0) printf "%.1f", w / d; else print "-" }'; }
+  dps() { awk -v u="$1" -v w="$2" 'BEGIN { if (u + 0 > 0) printf "%.1f", u * 1e-6 / w; else print "-" }'; }
+  d159=$(dps "$(med d159)" 2e-6); d2385=$(dps "$(med d2385)" 2e-6)
+  u159=$(ps "$(med l159u)" 0.1); i159=$(ps "$(med l159i)" 0.1)
+  u2385=$(ps "$(med l2385u)" 0.02); i2385=$(ps "$(med l2385i)" 0.02)
+  echo
+  echo "issue 13's targets, build $b, $rounds rounds (median); wall s per simulated s unless said"
+  printf '%-46s %12s %12s %8s  %s\n' case measured "DEM alone" ratio target
+  printf '%-46s %12s %12s %8s  %s\n' "layer_159 0.1 s, udpm (window 2e-6 s)" "$u159" "$d159" "$(ratio "$u159" "$d159")" "<= 1.3"
+  printf '%-46s %12s %12s %8s  %s\n' "layer_159 0.1 s, in one process" "$i159" "$d159" "$(ratio "$i159" "$d159")" "<= 1.15"
+  printf '%-46s %12s %12s %8s  %s\n' "layer_159 udpm / in one process" "" "" "$(ratio "$u159" "$i159")" "<= 1.1"
+  printf '%-46s %12s %12s %8s  %s\n' "layer_2385 20 ms, udpm, 2 DEM threads" "$u2385" "$d2385" "$(ratio "$u2385" "$d2385")" "<= 1.1"
+  printf '%-46s %12s %12s %8s  %s\n' "layer_2385 20 ms, in one process, 2 threads" "$i2385" "$d2385" "$(ratio "$i2385" "$d2385")" "<= 1.1"
+  printf '%-46s %12s %12s %8s  %s\n' "validation_balanced 1 s, udpm: wall s" "$(med vbu)" "" "" "<= 3 s"
+  printf '%-46s %12s %12s %8s  %s\n' "  its deviation, % of p-p" "${m[vbdev]:--}" "" "" "<= 0.1 %"
+  printf '%-46s %12s %12s %8s  %s\n' "validation_balanced 1 s, implicit: wall s" "$(med vbi)" "" "" "(one process)"
+  printf '%-46s %12s %12s %8s  %s\n' "  its deviation, % of p-p" "${m[vbidev]:--}" "" "" ""
+  printf '%-46s %12s %12s %8s  %s\n' "paper run, 5 s of layer_159, udpm: min" "$(awk -v a="$u159" 'BEGIN { printf "%.1f", a * 5 / 60 }')" "" "" "<= 3 min"
+  printf '%-46s %12s %12s %8s  %s\n' "  in one process: min" "$(awk -v a="$i159" 'BEGIN { printf "%.1f", a * 5 / 60 }')" "" "" ""
+  exit 0
+fi
+
 # The cases: "label|build|spin" (spin "" = the before build, no option).
 cases=()
 [ -n "$before" ] && cases+=("before|$before|")
@@ -83,7 +149,6 @@ read -r dbest dmed <<< "$demline"
 dem_us=$(awk -v r="$dmed" -v n="$steps" 'BEGIN { if (r > 0) printf "%.1f", 159 * n / r; else print "" }')
 dem_best=$(awk -v r="$dbest" -v n="$steps" 'BEGIN { if (r > 0) printf "%.1f", 159 * n / r; else print "" }')
 
-ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.2f", a / b; else print "-" }'; }
 echo
 echo "layer_159, $duration s, window $window s = $steps DEM steps; $rounds rounds, median (range) us per window"
 printf '%-24s %18s %18s %9s %9s %12s\n' case "udpm" "in-process" "udpm/DEM" "inpr/DEM" "udpm/inpr"

@@ -1,6 +1,8 @@
 // FEM implementations on the validation scenes (issue 4): error against the independent rigid
 // point-mass solution and wall time per coupling step, in one process on memq://.
 //   build/bench/fem_bench
+//   build/bench/fem_bench --compare RUN.h5   (a validation_balanced run's deviation only, in %
+//                                             of the reference's peak-to-peak: bench/coupling.sh)
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -41,7 +43,17 @@ std::string Variant(const std::string& name, const std::string& impl, bool expli
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  if (argc == 3 && std::string(argv[1]) == "--compare") {
+    const auto c = reference::CompareBalanced(argv[2], 5.4568e-3);
+    std::printf("%s: deviation from the point-mass solution %.4g %% of its peak-to-peak\n", argv[2],
+                100 * c.relative());
+    return 0;
+  }
+  if (argc != 1) {
+    std::fprintf(stderr, "usage: fem_bench [--compare RUN.h5]\n");
+    return 2;
+  }
   std::printf("FEM implementations, validation scenes (1 s, 50 elements), in-process memq\n");
   std::printf("%-20s %-10s %-10s %12s %14s %12s\n", "implementation", "disk", "window s",
               "error % p2p", "us/coupling", "wall s");

@@ -34,6 +34,16 @@ std::string Sci(double v) {
   return b;
 }
 
+/// What to change when a window does not converge, naming only what the scene does not use.
+std::string Advice(const Scene::Implicit& im) {
+  std::string a = "raise coupling.max_iterations (" + std::to_string(im.max_iterations) + ")";
+  if (im.acceleration != "iqn-ils") a += ", set coupling.acceleration = \"iqn-ils\"";
+  if (im.tolerance < 1e-4) a += ", loosen coupling.tolerance";
+  return a +
+         ", or shorten coupling.window (the stiff validation disk converges up to 20 DEM "
+         "steps per window: docs/coupling.md, \"Implicit windows\")";
+}
+
 }  // namespace
 
 FixedPointAcceleration::FixedPointAcceleration(std::string kind, double relaxation, int reuse,
@@ -408,9 +418,7 @@ ImplicitStats RunImplicit(const Scene& s, bool progress) {
             "implicit coupling did not converge in window " + std::to_string(k) + " (t = " +
             Sci(t_s) + " s): relative residual of the step loads " + Sci(res) + " after " +
             std::to_string(it) + " iterations (coupling.tolerance = " + Sci(im.tolerance) +
-            ", coupling.acceleration = \"" + im.acceleration +
-            "\"); raise coupling.max_iterations, use coupling.acceleration = \"iqn-ils\", or "
-            "shorten coupling.window");
+            ", coupling.acceleration = \"" + im.acceleration + "\"); " + Advice(im));
       x = acc.Next(x, h);
     }
     acc.EndWindow(x, h);

@@ -188,6 +188,11 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration, "run.duration override, s (default: the scene's)");
   app.add_option("--set", sets, "extra key=value override for every run (repeatable)")
       ->allow_extra_args(false);
+  std::vector<std::string> implicit_sets;
+  app.add_option("--implicit-set", implicit_sets,
+                 "key=value override for the coupling.scheme = \"implicit\" runs only, e.g. "
+                 "coupling.tolerance=1e-4 (repeatable)")
+      ->allow_extra_args(false);
   app.add_option("--fit-from", fit_from,
                  "the damped-sine fit uses t >= this fraction of the duration (default 0.2)");
   app.add_option("--tolerance", tolerance, "error bound for the recommendation, % (default 0.1)");
@@ -273,6 +278,8 @@ int main(int argc, char** argv) {
     const std::string h5 = out_dir + "/run_" + std::to_string(i) + ".h5";
     std::vector<std::string> ov = common;
     for (const auto& o : gleb::tradeoff::Overrides(base, r.v.s)) ov.push_back(o);
+    if (r.v.s.scheme == "implicit")
+      for (const auto& o : implicit_sets) ov.push_back(o);
     ov.push_back("output.interval=" + Fmt(per));
     ov.push_back("output.file=\"" + h5 + "\"");
     std::string run_with = runner;

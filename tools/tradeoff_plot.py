@@ -34,6 +34,10 @@ def main():
     fig, ax = plt.subplots(figsize=(6, 4), dpi=90)
     colours = {"window": "C0", "scheme": "C1", "dt": "C2", "integrator": "C3", "beam": "C4",
                "elements": "C5", "base": "k", "reference": "k", "grid": "C7"}
+    # A grid's points are labelled with the settings that differ between the rows.
+    keys = [k for k in ("scheme", "n", "dt", "integrator", "beam", "elements")
+            if len({row[k] for row in rows}) > 1]
+    fmt = {"n": "n=%s", "dt": "dt=%s", "elements": "e=%s"}
     seen = set()
     for c, e, r in pts:
         axis = r["axis"]
@@ -45,6 +49,9 @@ def main():
         short = "n=%s" % r["n"] if axis == "window" else {
             "scheme": r["scheme"], "dt": "dt=%s" % r["dt"], "integrator": r["integrator"],
             "beam": r["beam"], "elements": "e=%s" % r["elements"]}.get(axis, axis)
+        if axis == "grid" or (axis in ("base", "reference") and any(x["axis"] == "grid"
+                                                                    for x in rows)):
+            short = " ".join(fmt.get(k, "%s") % r[k] for k in keys)
         ax.annotate(short, (c, max(e, floor)), fontsize=6, xytext=(3, 3),
                     textcoords="offset points")
     # The front of the cost plotted (the table's P column is for the tool's --cost).
