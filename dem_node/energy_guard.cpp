@@ -58,7 +58,9 @@ std::string EnergyGuardAdvice(const std::string& implementation, const std::stri
   const bool dissipative =
       implementation == "galerkin-newmark" || implementation == "generalized-alpha";
   const std::string smaller = "or a smaller coupling.window";
-  if (scheme != "serial-compliant") {
+  // The implicit scheme solves the compliant scheme's equations (docs/coupling.md, "Implicit
+  // windows"): the same advice, keeping it.
+  if (scheme != "serial-compliant" && scheme != "implicit") {
     if (dissipative)
       return "keep beam.implementation = \"" + implementation +
              "\" and set coupling.scheme = \"serial-compliant\" (stiff contacts), " + smaller;
@@ -68,8 +70,8 @@ std::string EnergyGuardAdvice(const std::string& implementation, const std::stri
   }
   if (dissipative) return "try a smaller coupling.window or dem.dt";
   return "set beam.implementation = \"galerkin-newmark\" or \"generalized-alpha\" "
-         "(dissipative; keep coupling.scheme = \"serial-compliant\"), " +
-         smaller;
+         "(dissipative; keep coupling.scheme = \"" +
+         scheme + "\"), " + smaller;
 }
 
 EnergySample SampleEnergy(double t, const beam_state_t& b, const DemSystem& d, double g,

@@ -14,7 +14,7 @@ target_link_libraries(gleb_hosts PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11
 # (launch/implicit.hpp); not a node on the bus.
 add_library(gleb_implicit_lib implicit.cpp)
 gleb_target_defaults(gleb_implicit_lib)
-target_link_libraries(gleb_implicit_lib PUBLIC gleb_dem gleb_fem_node gleb_common)
+target_link_libraries(gleb_implicit_lib PUBLIC gleb_dem gleb_dem_node gleb_fem_node gleb_common)
 add_executable(gleb_implicit implicit_main.cpp)
 gleb_target_defaults(gleb_implicit)
 target_link_libraries(gleb_implicit PRIVATE gleb_implicit_lib CLI11::CLI11)

@@ -13,6 +13,7 @@
 #include "common/node_util.hpp"
 #include "common/stop_signal.hpp"
 #include "dem_node/dem.hpp"
+#include "dem_node/energy_guard.hpp"
 #include "fem_node/integrator.hpp"
 #include "fem_node/scene_beam.hpp"
 
@@ -187,6 +188,8 @@ class BeamSide {
   }
   void Init(const Eigen::VectorXd& contact0) {
     const auto& m = model();
+    gravity_free_ = m.ToFree(beam_.gravity);
+    applied_prev_ = Applied(0.0);
     integ_->Init(m.M(), m.C(), m.K(), s_.dem.dt, m.ToFree(beam_.u0),
                  Eigen::VectorXd::Zero(m.num_free_dof()), m.ToFree(beam_.External(0.0) + contact0));
   }
@@ -206,11 +209,22 @@ class BeamSide {
   void Save() {
     saved_.clear();
     for (const Eigen::VectorXd* v : integ_->History()) saved_.push_back(*v);
+    saved_.push_back(applied_prev_);
+    saved_work_ = load_work_;
   }
   void Restore() {
     auto h = integ_->History();
     for (size_t i = 0; i < h.size(); ++i) *h[i] = saved_[i];
+    applied_prev_ = saved_.back();
+    load_work_ = saved_work_;
   }
+  /// The beam's kinetic and potential energy (gravity as potential) and the work of the
+  /// scene's loads since t = 0 (J), as fem_node reports them for the energy guard.
+  double Kinetic() const { return 0.5 * integ_->v().dot(model().M() * integ_->v()); }
+  double Potential() const {
+    return 0.5 * integ_->u().dot(model().K() * integ_->u()) - gravity_free_.dot(integ_->u());
+  }
+  double LoadWork() const { return load_work_; }
   /// The window from t_s: n steps, step j with the load f.segment(j dofs, dofs); the beam at the
   /// end of each into *path.
   void Run(double t_s, const Eigen::VectorXd& f, std::vector<dem::BeamKinematics>* path) {
@@ -219,7 +233,11 @@ class BeamSide {
     path->resize(n);
     for (int j = 0; j < n; ++j) {
       const double t = t_s + (j + 1) * s_.dem.dt;
+      const Eigen::VectorXd u_before = integ_->u(), applied = Applied(t);
       integ_->Step(m.ToFree(beam_.External(t) + f.segment(j * nd, nd)));
+      // The loads' work over the step, trapezoidal as fem_node's.
+      load_work_ += 0.5 * (applied_prev_ + applied).dot(integ_->u() - u_before);
+      applied_prev_ = applied;
       (*path)[j].u = m.ToFull(integ_->u());
       (*path)[j].v = m.ToFull(integ_->v());
     }
@@ -230,10 +248,17 @@ class BeamSide {
   }
 
  private:
+  /// The scene's beam loads without gravity at t, free DOFs (they do work; gravity is
+  /// potential).
+  Eigen::VectorXd Applied(double t) const {
+    return model().ToFree(model().LoadVector(beam_.loads, t));
+  }
   const Scene& s_;
   fem::SceneBeam beam_;
   std::unique_ptr<fem::TimeIntegrator> integ_;
   std::vector<Eigen::VectorXd> saved_;
+  Eigen::VectorXd gravity_free_, applied_prev_;
+  double load_work_ = 0, saved_work_ = 0;
 };
 
 /// The rows docs/hdf5_layout.md lists for gleb_implicit files.
@@ -374,6 +399,8 @@ ImplicitStats RunImplicit(const Scene& s, bool progress) {
   std::vector<dem::BeamKinematics> path;
   dem::BeamWindow bw;
   ImplicitStats st;
+  dem::EnergyGuard guard;  // as dem_node's (docs/coupling.md, "Energy guard")
+  double max_overlap = 0;
   const auto t0 = std::chrono::steady_clock::now();
   int64_t next_report = s.num_steps / 10;
   for (int64_t k = 0; k < s.num_steps; ++k) {
@@ -382,6 +409,19 @@ ImplicitStats RunImplicit(const Scene& s, bool progress) {
                                std::to_string(k) + " (t = " + Sci(s.time(k)) + " s); " +
                                s.output_file + " is not written");
     const double t_s = s.time(k);
+    if (s.energy_guard) {  // the beam and the disks at t_s, before the window
+      if (!guard.started()) guard.Start(dem::WeightsOf(dem, s.gravity));
+      dem::EnergySample e;
+      e.t = t_s;
+      e.beam_kinetic = beam.Kinetic();
+      e.beam_potential = beam.Potential();
+      e.load_work = beam.LoadWork() + dem.drive_work();
+      e.disk_kinetic = dem.KineticEnergy();
+      for (int i = 0; i < dem.num_disks(); ++i)
+        e.disk_potential += dem.mass(i) * s.gravity * dem.y()[i];
+      e.max_overlap = max_overlap;
+      guard.Check(e, s.beam.implementation, s.scheme.name);
+    }
     ckpt::Writer w(ckpt::InMemory{}, s, k, "dem_node");
     dem.Save(w);
     const std::vector<char> saved = w.Release();
@@ -408,6 +448,7 @@ ImplicitStats RunImplicit(const Scene& s, bool progress) {
         }
       const dem::WindowResult wr = dem.Window(t_s, bw);
       dem.TakeEvents();
+      max_overlap = wr.max_overlap;
       for (int j = 0; j < n; ++j) h.segment(j * nd, nd) = wr.step_loads[j];
       const double hn = weights.cwiseProduct(h).norm();
       const double rn = weights.cwiseProduct(h - x).norm();
@@ -444,6 +485,7 @@ ImplicitStats RunImplicit(const Scene& s, bool progress) {
       next_report += std::max<int64_t>(1, s.num_steps / 10);
     }
   }
+  if (guard.active()) st.energy_worst = guard.worst(), st.energy_worst_time = guard.worst_time();
   if (out) out->Finish(st);
   return st;
 }

@@ -61,6 +61,9 @@ struct ImplicitStats {
   int64_t iterations = 0;     ///< over every window
   int most_iterations = 0;    ///< in one window
   double worst_residual = 0;  ///< the largest accepted relative residual
+  /// The energy guard's largest (E - E(0) - allowance) / (K_max + floor), and when (it fires
+  /// above 0.05; docs/coupling.md, "Energy guard").
+  double energy_worst = 0, energy_worst_time = 0;
 };
 
 /// Runs the scene (coupling.scheme = "implicit", with [beam] and [dem]) in this thread and

@@ -44,6 +44,11 @@ int main(int argc, char** argv) {
                  static_cast<double>(st.iterations) / static_cast<double>(st.windows),
                  st.most_iterations, st.worst_residual, s.output ? "; wrote " : "",
                  s.output ? s.output_file.c_str() : "");
+    if (s.energy_guard)
+      std::fprintf(stderr,
+                   "[gleb_implicit] energy guard: largest gain %.3e of the largest kinetic energy "
+                   "(at t = %g s; it fires above 5.000e-02)\n",
+                   st.energy_worst, st.energy_worst_time);
     return 0;
   } catch (const gleb::SceneError& e) {
     std::fprintf(stderr, "[gleb_implicit] scene error: %s\n", e.what());

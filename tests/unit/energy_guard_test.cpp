@@ -102,7 +102,7 @@ TEST(EnergyGuard, ItsMessageNamesTheEnergiesTheImplementationAndTheScheme) {
 TEST(EnergyGuard, ItsAdviceNeverSuggestsWhatTheSceneAlreadyUses) {
   const char* impls[] = {"galerkin-newmark", "generalized-alpha", "newmark-average", "modal",
                          "central-difference"};
-  const char* schemes[] = {"serial", "parallel", "serial-compliant"};
+  const char* schemes[] = {"serial", "parallel", "serial-compliant", "implicit"};
   for (const char* i : impls)
     for (const char* sc : schemes) {
       const std::string a = EnergyGuardAdvice(i, sc);
@@ -120,6 +120,9 @@ TEST(EnergyGuard, ItsAdviceNeverSuggestsWhatTheSceneAlreadyUses) {
             "\"serial-compliant\" (stiff contacts), or a smaller coupling.window");
   EXPECT_EQ(EnergyGuardAdvice("galerkin-newmark", "serial-compliant"),
             "try a smaller coupling.window or dem.dt");
+  EXPECT_EQ(EnergyGuardAdvice("newmark-average", "implicit"),
+            "set beam.implementation = \"galerkin-newmark\" or \"generalized-alpha\" "
+            "(dissipative; keep coupling.scheme = \"implicit\"), or a smaller coupling.window");
 }
 
 }  // namespace

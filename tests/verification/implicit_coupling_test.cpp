@@ -204,6 +204,28 @@ TEST(ImplicitCoupling, AWindowThatDoesNotConvergeStopsTheRunNamingIt) {
   EXPECT_FALSE(fs::exists(s.output_file));
 }
 
+TEST(ImplicitCoupling, TheEnergyGuardStopsAnUnstableImplementation) {
+  // The stiff disk on newmark-average (not L-stable: docs/coupling.md, "FEM implementations
+  // and the stiff contact") pumps energy in under the implicit scheme as under serial-compliant
+  // (stopped there at t = 2.8 ms); measured: stopped at t = 6.4 ms. galerkin-newmark runs.
+  const Scene s =
+      LoadScene(kSrc + "/scenes/validation_balanced.toml",
+                {"coupling.scheme=\"implicit\"", "beam.implementation=\"newmark-average\"",
+                 "run.duration=0.05", "output.file=\"" + Out("na") + "\""});
+  try {
+    RunImplicit(s, false);
+    FAIL() << "the run went on";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("energy guard: the coupled system gained"), std::string::npos) << m;
+    EXPECT_NE(m.find("keep coupling.scheme = \"implicit\""), std::string::npos) << m;
+  }
+  const Scene ok = LoadScene(
+      kSrc + "/scenes/validation_balanced.toml",
+      {"coupling.scheme=\"implicit\"", "run.duration=0.05", "output.file=\"" + Out("gn") + "\""});
+  EXPECT_EQ(RunImplicit(ok, false).windows, 500);
+}
+
 TEST(ImplicitCoupling, TheBusRefusesTheSchemeNamingTheProgramThatRunsIt) {
   const Scene s = LoadScene(kSrc + "/scenes/validation_soft.toml",
                             {"coupling.scheme=\"implicit\"", "output.file=\"" + Out("bus") + "\""});
