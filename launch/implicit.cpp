@@ -278,7 +278,10 @@ class Output {
         dem_x_(Open("/dem/x", d.num_disks(), "m")),
         dem_y_(Open("/dem/y", d.num_disks(), "m")),
         dem_phi_(Open("/dem/phi", d.num_disks(), "rad")),
-        iterations_(Open("/implicit/iterations", 0, "")) {
+        iterations_(Open("/implicit/iterations", 0, "")),
+        ev_t_(Open("/events/time", 0, "s")),
+        ev_kind_(Open("/events/kind", 0, "1 lift-off, 2 touch-down")),
+        ev_disk_(Open("/events/disk", 0, "disk index")) {
     const hid_t f = file_.id();
     h5::WriteAttr(f, "/", "run_id", s.run_id);
     h5::WriteAttr(f, "/", "scene_text", s.text);
@@ -318,6 +321,16 @@ class Output {
     dem_y_.Append(d.y().data());
     dem_phi_.Append(d.phi().data());
   }
+  /// The accepted iteration's lift-offs and touch-downs.
+  void Events(const std::vector<dem::ContactEvent>& ev) {
+    for (const auto& e : ev) {
+      const double k = e.kind, d = e.disk;
+      ev_t_.Append(&e.time);
+      ev_kind_.Append(&k);
+      ev_disk_.Append(&d);
+      if (e.kind == 1 && first_liftoff_ < 0) first_liftoff_ = e.time;
+    }
+  }
   void Iterations(int it) {
     const double v = it;
     iterations_.Append(&v);
@@ -331,6 +344,7 @@ class Output {
                   static_cast<double>(st.iterations) / static_cast<double>(st.windows));
     h5::WriteAttr(f, "/implicit", "most_iterations", static_cast<double>(st.most_iterations));
     h5::WriteAttr(f, "/implicit", "worst_residual", st.worst_residual);
+    if (first_liftoff_ >= 0) h5::WriteAttr(f, "/", "first_liftoff_time", first_liftoff_);
     file_.Close();
     std::filesystem::rename(partial_, s_.output_file);
   }
@@ -344,7 +358,8 @@ class Output {
   std::string partial_;
   h5::File file_;
   h5::Series beam_w_, beam_theta_, beam_wdot_, beam_t_, beam_k_;
-  h5::Series dem_t_, dem_k_, dem_x_, dem_y_, dem_phi_, iterations_;
+  h5::Series dem_t_, dem_k_, dem_x_, dem_y_, dem_phi_, iterations_, ev_t_, ev_kind_, ev_disk_;
+  double first_liftoff_ = -1;
 };
 
 }  // namespace
@@ -397,6 +412,7 @@ ImplicitStats RunImplicit(const Scene& s, bool progress) {
   }
   Eigen::VectorXd last = contact0;  // the load of the last step: the next window's first guess
   std::vector<dem::BeamKinematics> path;
+  std::vector<dem::ContactEvent> events;
   dem::BeamWindow bw;
   ImplicitStats st;
   dem::EnergyGuard guard;  // as dem_node's (docs/coupling.md, "Energy guard")
@@ -447,7 +463,7 @@ ImplicitStats RunImplicit(const Scene& s, bool progress) {
           bw.path[j].v -= cv * d;
         }
       const dem::WindowResult wr = dem.Window(t_s, bw);
-      dem.TakeEvents();
+      events = dem.TakeEvents();  // the last iteration's are the window's
       max_overlap = wr.max_overlap;
       for (int j = 0; j < n; ++j) h.segment(j * nd, nd) = wr.step_loads[j];
       const double hn = weights.cwiseProduct(h).norm();
@@ -470,6 +486,7 @@ ImplicitStats RunImplicit(const Scene& s, bool progress) {
     st.worst_residual = std::max(st.worst_residual, res);
     if (out) {
       out->Iterations(it);
+      out->Events(events);
       if (IsRecordStep(s, k + 1)) out->Beam(k + 1, path.back());
       if (s.IsDiskRecordStep(k + 1)) out->Disks(k + 1, dem);
     }
