@@ -179,6 +179,13 @@ TEST(Scene, TheCouplingSchemeIsParsedOnceIntoWhatEachSideNeeds) {
   EXPECT_FALSE(parallel.scheme.fem_publishes_prediction);
   EXPECT_FALSE(parallel.scheme.compliant_contact);
   EXPECT_EQ(parallel.scheme.load_lag, 1);
+  EXPECT_FALSE(serial.scheme.implicit_window || parallel.scheme.implicit_window ||
+               compliant.scheme.implicit_window);
+  const Scene imp = ParseScene(Replace(explicit_text, "SCHEME", "\"implicit\""), "x.toml");
+  EXPECT_EQ(imp.scheme.kind, CouplingScheme::Kind::kImplicit);
+  EXPECT_TRUE(imp.scheme.implicit_window);
+  EXPECT_FALSE(imp.scheme.fem_publishes_prediction);
+  EXPECT_FALSE(imp.scheme.compliant_contact);
   // Without the key: serial.
   EXPECT_EQ(ParseScene(Replace(explicit_text, "scheme = SCHEME\n", ""), "x.toml").scheme,
             serial.scheme);

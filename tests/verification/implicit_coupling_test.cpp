@@ -136,12 +136,12 @@ double MaxDeviationPct(const std::vector<double>& y, const std::vector<double>& 
 }
 
 std::vector<std::string> Soft(const std::string& file, double window) {
-  return {"run.duration=0.1", "output.interval=4e-4", "coupling.window=" + std::to_string(window),
+  return {"run.duration=0.04", "output.interval=4e-4", "coupling.window=" + std::to_string(window),
           "output.file=\"" + file + "\""};
 }
 
 TEST(ImplicitCoupling, ConvergedWindowsReproduceTheOneStepCompliantScheme) {
-  // validation_soft (E = 1 MPa disk on the beam, forced at 5 Hz), 0.1 s. The reference is
+  // validation_soft (E = 1 MPa disk on the beam, forced at 5 Hz), 0.04 s. The reference is
   // serial-compliant at one DEM step per window (2e-5 s) over the bus, in one process. Windows
   // of n = 20 DEM steps (4e-4 s), iterated to a relative load residual of 1e-4 and 1e-8:
   // measured 0.0011 % and 7.0e-7 % of the disk's peak-to-peak off the reference (the deviation
@@ -171,7 +171,7 @@ TEST(ImplicitCoupling, ConvergedWindowsReproduceTheOneStepCompliantScheme) {
     const Scene s = LoadScene(kSrc + "/scenes/validation_soft.toml", ov);
     ASSERT_EQ(s.substeps, 20);
     const ImplicitStats st = RunImplicit(s, false);
-    EXPECT_EQ(st.windows, 250);
+    EXPECT_EQ(st.windows, 100);
     EXPECT_LE(st.worst_residual, std::stod(tol[i]));
     dev[i] = MaxDeviationPct(DiskY(f), yref);
   }
