@@ -241,6 +241,26 @@ TEST(ImplicitCoupling, TheBusRefusesTheSchemeNamingTheProgramThatRunsIt) {
   }
 }
 
+TEST(ImplicitCoupling, AnImplicitLayerIsBitwiseTheSameOnOneAndTwoThreads) {
+  // The DEM's thread blocks move between windows (Rebalance) and with every rollback (Load puts
+  // the saved blocks back): the numbers must not notice. layer_159, 0.1 ms, n = 5.
+  std::vector<std::vector<double>> w, y;
+  for (int threads : {1, 2}) {
+    const std::string f = Out("threads_" + std::to_string(threads));
+    const Scene s =
+        LoadScene(kSrc + "/scenes/layer_159.toml",
+                  {"coupling.scheme=\"implicit\"", "coupling.tolerance=1e-4", "run.duration=4e-4",
+                   "output.interval=4e-5", "dem.threads=" + std::to_string(threads),
+                   "output.file=\"" + f + "\""});
+    RunImplicit(s, false);
+    auto h = h5::File::Open(f);
+    w.push_back(h5::Read(h.id(), "/beam/w"));
+    y.push_back(h5::Read(h.id(), "/dem/y"));
+  }
+  EXPECT_EQ(w[0], w[1]);
+  EXPECT_EQ(y[0], y[1]);
+}
+
 TEST(ImplicitCoupling, ARolledBackWindowIsBitwiseTheFirstAttempt) {
   // The DEM's in-memory checkpoint: a window of the 159-disk layer against a beam path, rolled
   // back and computed again, gives bitwise the same step loads and disks.
