@@ -243,7 +243,8 @@ TEST(ImplicitCoupling, TheBusRefusesTheSchemeNamingTheProgramThatRunsIt) {
 
 TEST(ImplicitCoupling, AnImplicitLayerIsBitwiseTheSameOnOneAndTwoThreads) {
   // The DEM's thread blocks move between windows (Rebalance) and with every rollback (Load puts
-  // the saved blocks back): the numbers must not notice. layer_159, 0.1 ms, n = 5.
+  // the saved blocks back): the numbers must not notice. layer_159, 40 us (20 windows of 5 DEM
+  // steps).
   std::vector<std::vector<double>> w, y;
   for (int threads : {1, 2}) {
     const std::string f = Out("threads_" + std::to_string(threads));
