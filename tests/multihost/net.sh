@@ -34,12 +34,25 @@ case "$cmd" in
     done
     ;;
   counters)
-    tx=0; rx=0
-    for i in $(seq 1 "$n"); do
-      tx=$((tx + $(ip netns exec "$p-h$i" cat /sys/class/net/eth0/statistics/tx_packets)))
-      rx=$((rx + $(ip netns exec "$p-br" cat "/sys/class/net/v$i/statistics/rx_packets")))
+    # The counters are read one after the other: a packet sent between a host's read and its
+    # port's (a late IGMP report or ARP as the run's sockets close) would count on one side
+    # only. So read until two readings 50 ms apart agree (at most 20 times).
+    read_all() {
+      local tx=0 rx=0 i
+      for i in $(seq 1 "$n"); do
+        tx=$((tx + $(ip netns exec "$p-h$i" cat /sys/class/net/eth0/statistics/tx_packets)))
+        rx=$((rx + $(ip netns exec "$p-br" cat "/sys/class/net/v$i/statistics/rx_packets")))
+      done
+      echo "$tx $rx"
+    }
+    last=$(read_all)
+    for _ in $(seq 1 20); do
+      sleep 0.05
+      now=$(read_all)
+      [ "$now" = "$last" ] && break
+      last=$now
     done
-    echo "$tx $rx"
+    echo "$last"
     ip -n "$p-br" -o link show master br0 | awk -F': ' '{print $2}' | sed 's/@.*//' | sort | tr '\n' ' '
     echo
     ;;
