@@ -37,9 +37,6 @@ class FemNode : public NodeLoop {
     opt.rho_infinity = s.beam.rho_infinity;
     opt.modes = s.beam.modes;
     integ_ = MakeIntegrator(s.beam.implementation, opt);
-    gravity_ = beam_.gravity;
-    gravity_free_ = model_.ToFree(gravity_);
-    u0_ = beam_.u0;
     MakeModel();
     if (s.resume_step > 0)
       Restore();
@@ -76,24 +73,20 @@ class FemNode : public NodeLoop {
     bm_.velocity_factor = integ_->VelocityFactor();
   }
 
-  Eigen::VectorXd External(double t) const { return gravity_ + model_.LoadVector(loads_, t); }
-  /// The scene's beam loads without gravity on the free DOFs (they do work; gravity is potential).
-  Eigen::VectorXd Applied(double t) const { return model_.ToFree(model_.LoadVector(loads_, t)); }
-
   /// Mechanical energy of the state (u, v) on the free DOFs, and the load work so far
   /// (beam_state_t). The same for every implementation: the model's M and K, not the
   /// integrator's internal (e.g. modal) variables.
   void SetEnergy(const Eigen::VectorXd& u, const Eigen::VectorXd& v, beam_state_t* b) const {
-    b->kinetic_energy = 0.5 * v.dot(model_.M() * v);
-    b->potential_energy = 0.5 * u.dot(model_.K() * u) - gravity_free_.dot(u);
+    b->kinetic_energy = beam_.Kinetic(v);
+    b->potential_energy = beam_.Potential(u);
     b->load_work = load_work_;
   }
 
   void InitIntegrator(const Eigen::VectorXd& contact0) {
     initial_load_ = contact0;
-    applied_prev_ = Applied(0.0);
-    const Eigen::VectorXd f0 = External(0.0) + contact0;
-    integ_->Init(model_.M(), model_.C(), model_.K(), s_.window, model_.ToFree(u0_),
+    applied_prev_ = beam_.Applied(0.0);
+    const Eigen::VectorXd f0 = beam_.External(0.0) + contact0;
+    integ_->Init(model_.M(), model_.C(), model_.K(), s_.window, model_.ToFree(beam_.u0),
                  Eigen::VectorXd::Zero(model_.num_free_dof()), model_.ToFree(f0));
     FillCompliance();
     initialised_ = true;
@@ -156,7 +149,7 @@ class FemNode : public NodeLoop {
   void Predict(int64_t k, beam_state_t* b) const {
     // Free prediction of the state at t_{k+1}: the next step's load without contact.
     Eigen::VectorXd u, v;
-    integ_->Predict(model_.ToFree(External(s_.time(k + 1))), &u, &v);
+    integ_->Predict(model_.ToFree(beam_.External(s_.time(k + 1))), &u, &v);
     const Eigen::VectorXd U = model_.ToFull(u), V = model_.ToFull(v);
     const int n = model_.num_nodes();
     b->num_pred = n;
@@ -195,10 +188,10 @@ class FemNode : public NodeLoop {
       b.step = 0;
       b.run_id = s_.run_id;
       b.num_nodes = model_.num_nodes();
-      dofs::Split(u0_, b.num_nodes, &b.w, &b.theta);
+      dofs::Split(beam_.u0, b.num_nodes, &b.w, &b.theta);
       b.w_dot.assign(b.num_nodes, 0.0);
       b.theta_dot.assign(b.num_nodes, 0.0);
-      SetEnergy(model_.ToFree(u0_), Eigen::VectorXd::Zero(model_.num_free_dof()), &b);
+      SetEnergy(model_.ToFree(beam_.u0), Eigen::VectorXd::Zero(model_.num_free_dof()), &b);
       b.num_pred = 0;
       Publish(kBeamState, b);
     }
@@ -275,7 +268,7 @@ class FemNode : public NodeLoop {
   void Advance(int64_t s, int64_t need, const Eigen::VectorXd& fc) {
     const Eigen::VectorXd u_before = integ_->u();
     const Eigen::VectorXd loads = model_.LoadVector(loads_, s_.time(s + 1));
-    integ_->Step(model_.ToFree(gravity_ + loads + fc));  // External(t_s+1) + fc
+    integ_->Step(model_.ToFree(beam_.gravity + loads + fc));  // beam_.External(t_s+1) + fc
     // Work of the applied loads over the window (trapezoidal: exact for the average-acceleration
     // rule's energy balance, second order otherwise); the window's start load is the last end's.
     const Eigen::VectorXd applied = model_.ToFree(loads);
@@ -291,9 +284,9 @@ class FemNode : public NodeLoop {
   const BeamModel& model_;
   const std::vector<Load>& loads_;
   std::unique_ptr<TimeIntegrator> integ_;
-  Eigen::VectorXd gravity_, gravity_free_, u0_, initial_load_;
+  Eigen::VectorXd initial_load_;
   double load_work_ = 0;          ///< J, work of the scene's beam loads since t = 0
-  Eigen::VectorXd applied_prev_;  ///< Applied() at the end of the last step
+  Eigen::VectorXd applied_prev_;  ///< beam_.Applied() at the end of the last step
   bool initialised_ = false;
   beam_model_t bm_;
   std::shared_ptr<beam_state_t> last_state_;

@@ -47,6 +47,7 @@ SceneBeam::SceneBeam(const Scene& s)
     : model(BeamParamsOf(s.beam)), loads(SceneLoads(s.beam.loads, model.mass_per_length())) {
   gravity = s.beam.gravity ? model.UniformLoad(-model.mass_per_length() * s.gravity)
                            : Eigen::VectorXd::Zero(model.num_full_dof());
+  gravity_free = model.ToFree(gravity);
   u0 = Eigen::VectorXd::Zero(model.num_full_dof());
   if (s.beam.initial_state == "static")
     u0 = model.StaticSolve(

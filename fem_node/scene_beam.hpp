@@ -21,9 +21,19 @@ struct SceneBeam {
   explicit SceneBeam(const Scene& s);
   BeamModel model;
   std::vector<Load> loads;
-  Eigen::VectorXd gravity, u0;
+  Eigen::VectorXd gravity, u0;   ///< full DOFs
+  Eigen::VectorXd gravity_free;  ///< gravity on the free DOFs
   /// Gravity and the scene's loads at t (full DOFs).
   Eigen::VectorXd External(double t) const { return gravity + model.LoadVector(loads, t); }
+  /// The scene's loads without gravity at t on the free DOFs (they do work; gravity is
+  /// potential).
+  Eigen::VectorXd Applied(double t) const { return model.ToFree(model.LoadVector(loads, t)); }
+  /// The energy guard's beam terms of a state on the free DOFs (J): v^T M v / 2, and
+  /// u^T K u / 2 less gravity's work (gravity as potential energy).
+  double Kinetic(const Eigen::VectorXd& v) const { return 0.5 * v.dot(model.M() * v); }
+  double Potential(const Eigen::VectorXd& u) const {
+    return 0.5 * u.dot(model.K() * u) - gravity_free.dot(u);
+  }
 };
 
 }  // namespace gleb::fem

@@ -188,8 +188,7 @@ class BeamSide {
   }
   void Init(const Eigen::VectorXd& contact0) {
     const auto& m = model();
-    gravity_free_ = m.ToFree(beam_.gravity);
-    applied_prev_ = Applied(0.0);
+    applied_prev_ = beam_.Applied(0.0);
     integ_->Init(m.M(), m.C(), m.K(), s_.dem.dt, m.ToFree(beam_.u0),
                  Eigen::VectorXd::Zero(m.num_free_dof()), m.ToFree(beam_.External(0.0) + contact0));
   }
@@ -220,10 +219,8 @@ class BeamSide {
   }
   /// The beam's kinetic and potential energy (gravity as potential) and the work of the
   /// scene's loads since t = 0 (J), as fem_node reports them for the energy guard.
-  double Kinetic() const { return 0.5 * integ_->v().dot(model().M() * integ_->v()); }
-  double Potential() const {
-    return 0.5 * integ_->u().dot(model().K() * integ_->u()) - gravity_free_.dot(integ_->u());
-  }
+  double Kinetic() const { return beam_.Kinetic(integ_->v()); }
+  double Potential() const { return beam_.Potential(integ_->u()); }
   double LoadWork() const { return load_work_; }
   /// The window from t_s: n steps, step j with the load f.segment(j dofs, dofs); the beam at the
   /// end of each into *path.
@@ -233,7 +230,7 @@ class BeamSide {
     path->resize(n);
     for (int j = 0; j < n; ++j) {
       const double t = t_s + (j + 1) * s_.dem.dt;
-      const Eigen::VectorXd u_before = integ_->u(), applied = Applied(t);
+      const Eigen::VectorXd u_before = integ_->u(), applied = beam_.Applied(t);
       integ_->Step(m.ToFree(beam_.External(t) + f.segment(j * nd, nd)));
       // The loads' work over the step, trapezoidal as fem_node's.
       load_work_ += 0.5 * (applied_prev_ + applied).dot(integ_->u() - u_before);
@@ -248,16 +245,11 @@ class BeamSide {
   }
 
  private:
-  /// The scene's beam loads without gravity at t, free DOFs (they do work; gravity is
-  /// potential).
-  Eigen::VectorXd Applied(double t) const {
-    return model().ToFree(model().LoadVector(beam_.loads, t));
-  }
   const Scene& s_;
   fem::SceneBeam beam_;
   std::unique_ptr<fem::TimeIntegrator> integ_;
   std::vector<Eigen::VectorXd> saved_;
-  Eigen::VectorXd gravity_free_, applied_prev_;
+  Eigen::VectorXd applied_prev_;
   double load_work_ = 0, saved_work_ = 0;
 };
 
@@ -385,11 +377,7 @@ ImplicitStats RunImplicit(const Scene& s, bool progress) {
   const double cv = beam.VelocityFactor();
   const bool compliant = G.size() > 0;
   if (compliant) dem.SetCompliance(G, cv);
-  if (s.dem.dt > dem.StableStep() && !s.dem.allow_unstable_dt)
-    throw std::runtime_error("dem.dt = " + Sci(s.dem.dt) + " s exceeds the stable step " +
-                             Sci(dem.StableStep()) +
-                             " s (docs/dem_step.md); lower it, or set dem.allow_unstable_dt = "
-                             "true");
+  // (dem.dt above the stable step: refused by the DemSystem's constructor, as in dem_node.)
 
   const int n = s.substeps, nd = geometry.num_nodes() * 2;
   const int64_t rows = static_cast<int64_t>(n) * nd;
